@@ -1,0 +1,454 @@
+"""The :class:`Simulation`: state, set-up checks, the run loop, records and checkpoints.
+
+Plain Python orchestration around the compiled kernels of ``dem.integrator``.  The contract
+with the rest of the project is in ``docs/engine_api.md``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+
+import numba
+import numpy as np
+
+from . import serialize
+from .contact_laws import N_HIST, NORMAL_MODELS, ROLLING_MODELS
+from .diagnostics import pair_stats, wall_stats
+from .forces import empty_block_load
+from .integrator import advance, compute_forces, finish_step
+from .materials import Interaction, Material, pair_table, wall_table
+from .neighbour import NeighbourList
+from .timestep import estimates
+from .walls import pack_walls
+
+
+class SimulationError(RuntimeError):
+    """A run stopped because it became unstable or its set-up is unsafe."""
+
+
+class Simulation:
+    """A DEM run of spheres between analytic walls (see ``docs/engine_api.md``).
+
+    Parameters
+    ----------
+    positions : (n, 3) [m]; radii : (n,) [m]; species : (n,) int into ``materials``.
+    materials : list of :class:`~dem.materials.Material`.
+    walls : list of ``dem.walls`` primitives.
+    pair_overrides : {(name_a, name_b): Interaction} particle-particle overrides.
+    time_step : [s].  gravity : (3,) [m s-2].
+    normal_model : "hertz" or "eepa".  rolling_model : "none", "constant_torque" (type A) or
+        "elastic_plastic" (type C).
+    skin : Verlet skin [m], default 0.25 x the largest diameter.
+    threads : Numba threads used by this run.
+    max_overlap_fraction : a contact overlap above this fraction of the smaller radius stops
+        the run (blow-up guard).
+    check_interval : steps between stability and blow-up checks.
+    max_stability_number : largest allowed ``omega_max dt`` (2 is the undamped limit of one
+        contact; the default 0.8 leaves room for many contacts per particle).
+    """
+
+    def __init__(
+        self,
+        positions,
+        radii,
+        species,
+        materials: list[Material],
+        walls=(),
+        pair_overrides: dict | None = None,
+        time_step: float = 1e-6,
+        gravity=(0.0, 0.0, -9.81),
+        normal_model: str = "hertz",
+        rolling_model: str = "none",
+        skin: float | None = None,
+        threads: int = 1,
+        velocities=None,
+        angular_velocities=None,
+        max_overlap_fraction: float = 0.3,
+        check_interval: int = 50,
+        max_stability_number: float = 0.8,
+        check_time_step: bool = True,
+        _restore: bool = False,
+    ):
+        self.positions = np.array(positions, dtype=float, order="C").reshape(-1, 3)
+        n = self.positions.shape[0]
+        if n < 1:
+            raise ValueError("a simulation needs at least one particle")
+        self.radii = np.array(radii, dtype=float).reshape(n)
+        self.species = np.array(species, dtype=np.int64).reshape(n)
+        self.materials = list(materials)
+        self.walls = list(walls)
+        self.pair_overrides = dict(pair_overrides or {})
+        if normal_model not in NORMAL_MODELS:
+            raise ValueError(f"normal_model must be one of {sorted(NORMAL_MODELS)}, got {normal_model!r}")
+        if rolling_model not in ROLLING_MODELS:
+            raise ValueError(
+                f"rolling_model must be one of {sorted(ROLLING_MODELS)}, got {rolling_model!r}"
+            )
+        if not np.all(np.isfinite(self.positions)):
+            raise ValueError("positions must be finite")
+        if not np.all(self.radii > 0):
+            raise ValueError(f"radii must be > 0 m (smallest: {self.radii.min()})")
+        if self.species.min() < 0 or self.species.max() >= len(self.materials):
+            raise ValueError(f"species indices must be in [0, {len(self.materials) - 1}]")
+        if not time_step > 0:
+            raise ValueError(f"time_step must be > 0 s, got {time_step}")
+        max_threads = numba.config.NUMBA_NUM_THREADS
+        if not 1 <= int(threads) <= max_threads:
+            raise ValueError(f"threads must be in [1, {max_threads}], got {threads}")
+        self.normal_model = normal_model
+        self.rolling_model = rolling_model
+        self.threads = int(threads)
+        self.dt = float(time_step)
+        self.gravity = np.asarray(gravity, float).reshape(3)
+        self.max_overlap_fraction = float(max_overlap_fraction)
+        self.check_interval = int(check_interval)
+        self.max_stability_number = float(max_stability_number)
+        self.velocities = (np.zeros((n, 3)) if velocities is None
+                           else np.array(velocities, float).reshape(n, 3))  # fmt: skip
+        self.angular_velocities = (np.zeros((n, 3)) if angular_velocities is None
+                                   else np.array(angular_velocities, float).reshape(n, 3))  # fmt: skip
+        density = np.array([m.density for m in self.materials])[self.species]
+        self.masses = density * 4.0 / 3.0 * math.pi * self.radii**3
+        self.inertia = 0.4 * self.masses * self.radii**2
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.table = pair_table(self.materials, self.pair_overrides)
+        self.wall_table = wall_table(self.materials, self.walls)
+        self._packed = pack_walls(self.walls)
+        nw = len(self.walls)
+        self.wall_hist = np.zeros((max(n * nw, 1), N_HIST))
+        self.block_load = empty_block_load(n, nw)
+        self.wall_load = np.zeros((nw, 6))
+        self.skin = float(skin) if skin is not None else 0.5 * float(self.radii.max())
+        self.nl = NeighbourList(n, self.skin, float(self.radii.max()))
+        self.time = 0.0
+        self.step = 0
+        self.stability_number = 0.0
+        self.records: dict[str, list] = {}
+        if check_time_step:
+            self._check_time_step()
+        self.nl.build(self.positions, self.radii)
+        if not _restore:
+            self._compute_forces()
+
+    # ------------------------------------------------------------------ set-up checks
+    @property
+    def n(self) -> int:
+        return self.positions.shape[0]
+
+    @property
+    def wall_names(self) -> list[str]:
+        return list(self._packed.names)
+
+    def _impact_speed(self) -> float:
+        v = float(np.sqrt((self.velocities**2).sum(1)).max())
+        vw = 0.0
+        for wall in self.walls:
+            segs = getattr(wall.motion, "segments", None)
+            if segs:
+                vw = max(vw, max(float(np.linalg.norm(s[1])) for s in segs))
+            elif segs is None:
+                vw = max(vw, wall.motion.max_speed)
+        gh = math.sqrt(2 * float(np.linalg.norm(self.gravity)) * float(np.ptp(self.positions[:, 2])))
+        return max(2 * v, v + vw, gh, 1e-3)
+
+    def critical_time_steps(self) -> dict:
+        """Estimates [s]: Rayleigh, Hertz contact time at the expected impact speed, and the
+        linear stability limit of the stiffest current contact (``inf`` without contacts)."""
+        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed())
+        w2 = self._stats()[2]
+        est["stiffest_contact"] = 2.0 / math.sqrt(w2) if w2 > 0 else math.inf
+        return est
+
+    def _check_time_step(self) -> None:
+        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed())
+        dt = self.dt
+        if dt > est["rayleigh"]:
+            raise SimulationError(
+                f"time_step {dt:.3e} s exceeds the Rayleigh time {est['rayleigh']:.3e} s; "
+                f"use at most {0.2 * est['rayleigh']:.3e} s (20 % of it)"
+            )
+        if dt > est["hertz"] / 5.0:
+            raise SimulationError(
+                f"time_step {dt:.3e} s resolves a Hertz impact ({est['hertz']:.3e} s) with fewer "
+                f"than 5 steps; use at most {est['hertz'] / 10:.3e} s"
+            )
+        if dt > 0.4 * est["rayleigh"]:
+            warnings.warn(
+                f"time_step is {dt / est['rayleigh']:.0%} of the Rayleigh time (10-40 % advised)",
+                stacklevel=3,
+            )
+
+    # ------------------------------------------------------------------ kernels glue
+    def _wall_args(self):
+        p = self._packed
+        return p.kind, p.origin, p.geom, p.velocity
+
+    def _compute_forces(self) -> None:
+        nl = self.nl
+        compute_forces(
+            self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
+            self.radii, self.masses, self.inertia, self.species,
+            nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+            self.table, NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model],
+            self.dt, self.gravity, *self._wall_args(), self.wall_table, self.wall_hist,
+            self.block_load, self.wall_load,
+        )  # fmt: skip
+
+    def _advance(self, m: int) -> None:
+        p = self._packed
+        normal, rolling = NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model]
+        while m > 0:
+            nl = self.nl
+            done, t, need = advance(
+                m, self.time, self.dt, (0.5 * self.skin) ** 2, nl.reference,
+                self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
+                self.radii, self.masses, self.inertia, self.species,
+                nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+                self.table, normal, rolling, self.gravity,
+                p.kind, p.origin, p.geom, p.velocity, p.motion_kind, p.motion_table, p.servo,
+                self.wall_table, self.wall_hist, self.block_load, self.wall_load,
+            )  # fmt: skip
+            self.step += done
+            m -= done
+            self.time = t
+            if need:
+                self.nl.build(self.positions, self.radii)
+                nl = self.nl
+                finish_step(
+                    self.dt, self.positions, self.velocities, self.angular_velocities,
+                    self.force, self.torque, self.radii, self.masses, self.inertia, self.species,
+                    nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+                    self.table, normal, rolling, self.gravity,
+                    p.kind, p.origin, p.geom, p.velocity, self.wall_table, self.wall_hist,
+                    self.block_load, self.wall_load,
+                )  # fmt: skip
+                self.step += 1
+                m -= 1
+
+    def _stats(self):
+        n, nw = self.n, len(self.walls)
+        count = np.zeros(n, np.int64)
+        ratio = np.zeros(n)
+        w2 = np.zeros(n)
+        pair_stats(self.positions, self.radii, self.masses, self.species, self.nl.row_start,
+                   self.nl.pair_j, self.table, NORMAL_MODELS[self.normal_model],
+                   count, ratio, w2)  # fmt: skip
+        wall_count = np.zeros(nw, np.int64)
+        p = self._packed
+        wall_stats(self.positions, self.radii, self.masses, self.species, p.kind, p.origin,
+                   p.geom, self.wall_table, NORMAL_MODELS[self.normal_model], ratio, w2,
+                   wall_count)  # fmt: skip
+        return count, ratio, float(w2.max()), wall_count, w2
+
+    def check(self) -> None:
+        """Stop with :class:`SimulationError` on NaN, excessive overlap or an unstable step."""
+        bad = ~np.isfinite(self.positions).all(1) | ~np.isfinite(self.velocities).all(1)
+        if bad.any():
+            p = int(np.flatnonzero(bad)[0])
+            raise SimulationError(
+                f"step {self.step} (t = {self.time:.6e} s): particle {p} has a non-finite state; "
+                f"try time_step <= {0.5 * self.dt:.3e} s"
+            )
+        _, ratio, w2max, _, w2 = self._stats()
+        omega = math.sqrt(w2max)
+        self.stability_number = max(self.stability_number, omega * self.dt)
+        suggest = 0.3 / omega if omega > 0 else self.dt
+        if ratio.max() > self.max_overlap_fraction:
+            p = int(np.argmax(ratio))
+            raise SimulationError(
+                f"step {self.step} (t = {self.time:.6e} s): particle {p} overlaps by "
+                f"{ratio[p]:.1%} of its radius (limit {self.max_overlap_fraction:.0%}); "
+                f"suggested time_step <= {min(suggest, 0.5 * self.dt):.3e} s or a softer load"
+            )
+        if omega * self.dt > self.max_stability_number:
+            p = int(np.argmax(w2))
+            raise SimulationError(
+                f"step {self.step} (t = {self.time:.6e} s): contact stiffness at particle {p} "
+                f"makes omega dt = {omega * self.dt:.2f} > {self.max_stability_number}; "
+                f"suggested time_step <= {suggest:.3e} s"
+            )
+
+    # ------------------------------------------------------------------ public API
+    def run(self, n_steps: int, record_every: int | None = None, progress: bool = False) -> None:
+        """Advance ``n_steps`` steps, recording every ``record_every`` steps."""
+        from tqdm import tqdm
+
+        numba.set_num_threads(self.threads)
+        target = self.step + int(n_steps)
+        if record_every and not self.records:
+            self._record()
+        bar = tqdm(total=int(n_steps), disable=not progress, unit="step", mininterval=1.0)
+        while self.step < target:
+            nxt = target
+            ci = self.check_interval
+            nxt = min(nxt, (self.step // ci + 1) * ci)
+            if record_every:
+                nxt = min(nxt, (self.step // record_every + 1) * record_every)
+            before = self.step
+            self._advance(nxt - self.step)
+            bar.update(self.step - before)
+            if self.step % ci == 0 or self.step == target:
+                self.check()
+            if record_every and self.step % record_every == 0:
+                self._record()
+        bar.close()
+
+    def _record(self) -> None:
+        r = self.records
+        nc = self.contact_count()
+        row = {
+            "time": self.time,
+            "step": self.step,
+            "kinetic_energy": self.kinetic_energy(),
+            "n_contacts": nc,
+            "coordination_number": 2.0 * nc / self.n,
+            "wall_force": self.wall_load[:, :3].copy(),
+            "wall_torque": self.wall_load[:, 3:].copy(),
+            "wall_position": self._packed.origin.copy(),
+            "wall_velocity": self._packed.velocity.copy(),
+        }
+        for key, val in row.items():
+            r.setdefault(key, []).append(val)
+
+    def history(self) -> dict:
+        """Records as numpy arrays (one row per record)."""
+        return {k: np.asarray(v) for k, v in self.records.items()}
+
+    def _wall_index(self, name: str) -> int:
+        try:
+            return self.wall_names.index(name)
+        except ValueError:
+            raise KeyError(f"no wall named {name!r}; walls: {self.wall_names}") from None
+
+    def wall_force(self, name: str) -> np.ndarray:
+        """Force of the particles on wall ``name`` at the last step [N]."""
+        return self.wall_load[self._wall_index(name), :3].copy()
+
+    def wall_torque(self, name: str) -> np.ndarray:
+        """Torque of the particles on wall ``name`` about its origin [N m]."""
+        return self.wall_load[self._wall_index(name), 3:].copy()
+
+    def wall_position(self, name: str) -> np.ndarray:
+        """Current origin of wall ``name`` [m]."""
+        return self._packed.origin[self._wall_index(name)].copy()
+
+    def wall_velocity(self, name: str) -> np.ndarray:
+        return self._packed.velocity[self._wall_index(name)].copy()
+
+    def set_wall_motion(self, name: str, motion) -> None:
+        """Give wall ``name`` a new motion law from now on (prescribed times are absolute)."""
+        w = self._wall_index(name)
+        self.walls[w].motion = motion
+        old = self._packed
+        new = pack_walls(self.walls)
+        new.origin[:] = old.origin
+        new.velocity[:] = old.velocity
+        self._packed = new
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy [J]."""
+        return float(0.5 * (self.masses * (self.velocities**2).sum(1)).sum()
+                     + 0.5 * (self.inertia * (self.angular_velocities**2).sum(1)).sum())  # fmt: skip
+
+    def contact_count(self) -> int:
+        """Particle-particle contacts with positive overlap."""
+        return int(self._stats()[0].sum())
+
+    def coordination_number(self) -> float:
+        """Z = 2 N_c / N_p (particle-particle contacts only)."""
+        return 2.0 * self.contact_count() / self.n
+
+    # ------------------------------------------------------------------ checkpoints
+    def _setup_dict(self) -> dict:
+        return {
+            "materials": [serialize.material_to_dict(m) for m in self.materials],
+            "walls": [serialize.wall_to_dict(w) for w in self.walls],
+            "pair_overrides": serialize.overrides_to_list(self.pair_overrides),
+            "time_step": self.dt,
+            "gravity": self.gravity.tolist(),
+            "normal_model": self.normal_model,
+            "rolling_model": self.rolling_model,
+            "skin": self.skin,
+            "threads": self.threads,
+            "max_overlap_fraction": self.max_overlap_fraction,
+            "check_interval": self.check_interval,
+            "max_stability_number": self.max_stability_number,
+        }
+
+    def save_checkpoint(self, path) -> None:
+        """Write the complete state, contact history included, to a netCDF file (atomic)."""
+        import xarray as xr
+
+        ci, cj, ch = self.nl.active_contacts()
+        ds = xr.Dataset(
+            {
+                "position": (("particle", "xyz"), self.positions, {"units": "m"}),
+                "velocity": (("particle", "xyz"), self.velocities, {"units": "m s-1"}),
+                "angular_velocity": (("particle", "xyz"), self.angular_velocities,
+                                     {"units": "rad s-1"}),  # fmt: skip
+                "force": (("particle", "xyz"), self.force, {"units": "N"}),
+                "torque": (("particle", "xyz"), self.torque, {"units": "N m"}),
+                "radius": (("particle",), self.radii, {"units": "m"}),
+                "species": (("particle",), self.species, {"units": "1"}),
+                "contact_i": (("contact",), ci.astype(np.int64), {"units": "1"}),
+                "contact_j": (("contact",), cj.astype(np.int64), {"units": "1"}),
+                "contact_history": (("contact", "history"), ch, {"units": "1"}),
+                "wall_history": (("wall_contact", "history"), self.wall_hist, {"units": "1"}),
+                "wall_origin": (("wall", "xyz"), self._packed.origin, {"units": "m"}),
+                "wall_velocity": (("wall", "xyz"), self._packed.velocity, {"units": "m s-1"}),
+                "wall_load": (("wall", "load"), self.wall_load, {"units": "1"}),
+            },
+            attrs={
+                "title": "TabletDEM checkpoint",
+                "time": self.time,
+                "step": self.step,
+                "stability_number": self.stability_number,
+                "setup": json.dumps(self._setup_dict()),
+            },
+        )
+        tmp = f"{path}.tmp{os.getpid()}"
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
+
+    @classmethod
+    def load_checkpoint(cls, path) -> Simulation:
+        """Rebuild a :class:`Simulation` from :meth:`save_checkpoint`; it resumes exactly."""
+        import xarray as xr
+
+        with xr.open_dataset(path) as f:
+            ds = f.load()
+        setup = json.loads(ds.attrs["setup"])
+        sim = cls.__new__(cls)
+        materials = [serialize.material_from_dict(m) for m in setup["materials"]]
+        walls = [serialize.wall_from_dict(w) for w in setup["walls"]]
+        Simulation.__init__(
+            sim, ds["position"].values, ds["radius"].values, ds["species"].values, materials,
+            walls=walls, pair_overrides=serialize.overrides_from_list(setup["pair_overrides"]),
+            time_step=setup["time_step"], gravity=setup["gravity"],
+            normal_model=setup["normal_model"], rolling_model=setup["rolling_model"],
+            skin=setup["skin"], threads=min(setup["threads"], numba.config.NUMBA_NUM_THREADS),
+            velocities=ds["velocity"].values, angular_velocities=ds["angular_velocity"].values,
+            max_overlap_fraction=setup["max_overlap_fraction"],
+            check_interval=setup["check_interval"],
+            max_stability_number=setup["max_stability_number"], check_time_step=False,
+            _restore=True,
+        )  # fmt: skip
+        sim.force[:] = ds["force"].values
+        sim.torque[:] = ds["torque"].values
+        sim.wall_hist[:] = ds["wall_history"].values
+        sim._packed.origin[:] = ds["wall_origin"].values
+        sim._packed.velocity[:] = ds["wall_velocity"].values
+        sim.wall_load[:] = ds["wall_load"].values
+        sim.nl.load_contacts(ds["contact_i"].values, ds["contact_j"].values,
+                             ds["contact_history"].values, sim.positions, sim.radii)  # fmt: skip
+        sim.time = float(ds.attrs["time"])
+        sim.step = int(ds.attrs["step"])
+        sim.stability_number = float(ds.attrs["stability_number"])
+        return sim
+
+
+__all__ = ["Simulation", "SimulationError", "Interaction", "Material"]
