@@ -23,7 +23,7 @@ Model choices (physics reference §10), each tested in ``tests/dem``:
 
 import math
 
-from .jit import kernel
+from .jit import inline_kernel as kernel
 from .materials import (
     P_DAMPING_RATIO,
     P_EFF_SHEAR,
@@ -33,6 +33,7 @@ from .materials import (
     P_PULL_OFF,
     P_ROLLING_DAMPING,
     P_ROLLING_FRICTION,
+    P_SHEAR_RATIO,
     P_SLOPE_EXP,
     P_STATIC_FRICTION,
     P_SURFACE_ENERGY,
@@ -45,9 +46,11 @@ H_XI = 0  # tangential spring xi (3) [m]
 H_MR = 3  # rolling spring moment (3) [N m], type C only
 H_DPN = 6  # EEPA plastic overlap raised to n, dp^n [m^n]
 H_DPREV = 7  # overlap at the previous step [m]
-H_DMAX = 8  # largest overlap reached [m] (output only)
-H_ACTIVE = 9  # 1.0 while the contact exists
-N_HIST = 10
+H_ACTIVE = 8  # 1.0 while the contact exists
+H_DMAX = 9  # largest overlap reached [m] (output only)
+N_STATE = 10  # columns above are contact state, carried across rebuilds and checkpoints
+H_OUT = 10  # pair rows only: force (3) and torque (3) on j, written by the pair loop
+N_HIST = 16  # 128 bytes a row: H_ACTIVE and the outputs share a cache line
 
 NORMAL_HERTZ, NORMAL_EEPA = 0, 1
 ROLLING_NONE, ROLLING_CONSTANT_TORQUE, ROLLING_ELASTIC_PLASTIC = 0, 1, 2
@@ -65,14 +68,15 @@ SQRT_5_6 = math.sqrt(5.0 / 6.0)
 def hertz_normal(table, a, b, delta, vn, r_eff, m_eff):
     """Hertz elastic force and Tsuji damping (physics §4).
 
-    Returns (f_elastic [N], f_damping [N], tangent stiffness S_n = 2 E* sqrt(R* delta) [N m-1]).
+    Returns (f_elastic [N], f_damping [N], tangent stiffness S_n = 2 E* sqrt(R* delta) [N m-1],
+    sqrt(R* delta) [m], damping coefficient gamma_n [N s m-1]).
     """
     e_eff = table[a, b, P_EFF_YOUNG]
     sq = math.sqrt(r_eff * delta)
     s_n = 2.0 * e_eff * sq
     f_el = (4.0 / 3.0) * e_eff * sq * delta
     gamma = 2.0 * SQRT_5_6 * table[a, b, P_DAMPING_RATIO] * math.sqrt(s_n * m_eff)
-    return f_el, -gamma * vn, s_n
+    return f_el, -gamma * vn, s_n, sq, gamma
 
 
 @kernel
@@ -134,8 +138,10 @@ def eepa_normal(table, a, b, hist, k, delta, vn, r_eff, m_eff):
         f = f_unload
         k_tan = n * k2 * dn1
     elif delta > hist[k, H_DPREV]:
-        # reloading from the adhesive branch: new k2 line through the current point (§1.4 item 4)
-        dpn = dn + (kadh / k2) * delta**chi
+        # reloading from the adhesive branch: a new k2 line through the turning point, the
+        # previous step's overlap (§1.4 item 4, as LIGGGHTS-PUBLIC)
+        dprev = hist[k, H_DPREV]
+        dpn = dprev**n + (kadh / k2) * dprev**chi
         f = k2 * (dn - dpn)
         k_tan = n * k2 * dn1
     else:  # adhesive branch
@@ -285,11 +291,11 @@ def contact_response(
             )
             gamma_t = 2.0 * SQRT_5_6 * zeta * math.sqrt(kt * m_eff)
     else:
-        f_el, f_d, kn_tan = hertz_normal(table, a, b, delta, vn, r_eff, m_eff)
+        f_el, f_d, kn_tan, sq, gamma_n = hertz_normal(table, a, b, delta, vn, r_eff, m_eff)
         if delta > hist[k, H_DMAX]:
             hist[k, H_DMAX] = delta
-        kt = 8.0 * table[a, b, P_EFF_SHEAR] * math.sqrt(r_eff * delta)
-        gamma_t = 2.0 * SQRT_5_6 * zeta * math.sqrt(kt * m_eff)
+        kt = 8.0 * table[a, b, P_EFF_SHEAR] * sq
+        gamma_t = gamma_n * table[a, b, P_SHEAR_RATIO]  # 2 sqrt(5/6) zeta sqrt(S_t m*)
     fn = f_el + f_d
     ftx, fty, ftz = tangential_force(
         hist, k, nx, ny, nz, vtx, vty, vtz, kt, gamma_t,
@@ -326,5 +332,5 @@ def contact_response(
 @kernel
 def clear_history(hist, k):
     """Forget a contact that separated (all history reset, physics §1.4 item 6)."""
-    for c in range(N_HIST):
+    for c in range(N_STATE):
         hist[k, c] = 0.0

@@ -75,7 +75,7 @@ def wall_stats(pos, radius, mass, species, wall_kind, wall_origin, wall_geom, wa
     for p in range(pos.shape[0]):
         for w in range(wall_kind.shape[0]):
             dist, _, _, _, valid = wall_gap(wall_kind, wall_origin, wall_geom, w,
-                                            pos[p, 0], pos[p, 1], pos[p, 2])  # fmt: skip
+                                            pos[p, 0], pos[p, 1], pos[p, 2], radius[p])  # fmt: skip
             if not valid or dist >= radius[p]:
                 continue
             wall_count[w] += 1

@@ -2,10 +2,10 @@
 
 Determinism: ``pair_forces`` runs in parallel over rows i of the half list.  It sums the
 i-side contributions of a row in a local accumulator and stores the j-side contribution of
-each pair in ``pair_out[k]``; ``particle_forces`` adds those in the fixed order of the j-side
-index.  Wall loads are summed per fixed-size particle block, then over blocks in order.  No
-thread ever adds into memory another thread writes, so the result is bitwise identical for
-any thread count.
+each pair in the output columns of its history row; ``particle_forces`` adds those in the
+fixed order of the j-side index.  Wall loads are summed per fixed-size particle block, then
+over blocks in order.  No thread ever adds into memory another thread writes, so the result
+is bitwise identical for any thread count.
 """
 
 import math
@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import prange
 
-from .contact_laws import H_ACTIVE, clear_history, contact_response
+from .contact_laws import H_ACTIVE, H_OUT, clear_history, contact_response
 from .jit import parallel_kernel
 from .wall_contact import wall_gap
 
@@ -23,12 +23,12 @@ BLOCK = 256  # particles per wall-load block
 @parallel_kernel
 def pair_forces(
     pos, vel, omega, radius, mass, inertia, species,
-    row_start, pair_j, hist, pair_out, table, normal_model, rolling_model, dt,
+    row_start, pair_j, hist, table, normal_model, rolling_model, dt,
     force, torque,
 ):  # fmt: skip
     """Contact forces of all listed pairs.
 
-    Writes ``force, torque (n, 3)``: the i-side sums; ``pair_out[k] = (F on j, T on j)``.
+    Writes ``force, torque (n, 3)``: the i-side sums; ``hist[k, H_OUT:H_OUT + 6] = (F on j, T on j)``.
     Separated pairs get zero output and their history cleared.
     """
     n = pos.shape[0]
@@ -52,13 +52,14 @@ def pair_forces(
                 if hist[k, H_ACTIVE] != 0.0:
                     clear_history(hist, k)
                 for c in range(6):
-                    pair_out[k, c] = 0.0
+                    hist[k, H_OUT + c] = 0.0
                 continue
             rj = radius[j]
             d = math.sqrt(d2)
-            nx = dx / d
-            ny = dy / d
-            nz = dz / d
+            inv_d = 1.0 / d
+            nx = dx * inv_d
+            ny = dy * inv_d
+            nz = dz * inv_d
             delta = rs - d
             li = ri - 0.5 * delta
             lj = rj - 0.5 * delta
@@ -70,7 +71,9 @@ def pair_forces(
             vrz = vel[i, 2] - vel[j, 2] - li * (wix * ny - wiy * nx) - lj * (wjx * ny - wjy * nx)
             mi = mass[i]
             mj = mass[j]
-            i_roll = 1.0 / (1.0 / (inertia[i] + mi * ri * ri) + 1.0 / (inertia[j] + mj * rj * rj))
+            i_roll = 0.0
+            if rolling_model != 0:
+                i_roll = 1.0 / (1.0 / (inertia[i] + mi * ri * ri) + 1.0 / (inertia[j] + mj * rj * rj))
             gx, gy, gz, cx, cy, cz, mx, my, mz, _ = contact_response(
                 normal_model, rolling_model, table, si, species[j], hist, k,
                 nx, ny, nz, delta, ri * rj / rs, mi * mj / (mi + mj), i_roll,
@@ -82,12 +85,12 @@ def pair_forces(
             tx += -li * cx + mx
             ty += -li * cy + my
             tz += -li * cz + mz
-            pair_out[k, 0] = -gx
-            pair_out[k, 1] = -gy
-            pair_out[k, 2] = -gz
-            pair_out[k, 3] = -lj * cx - mx
-            pair_out[k, 4] = -lj * cy - my
-            pair_out[k, 5] = -lj * cz - mz
+            hist[k, H_OUT + 0] = -gx
+            hist[k, H_OUT + 1] = -gy
+            hist[k, H_OUT + 2] = -gz
+            hist[k, H_OUT + 3] = -lj * cx - mx
+            hist[k, H_OUT + 4] = -lj * cy - my
+            hist[k, H_OUT + 5] = -lj * cz - mz
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
@@ -99,14 +102,15 @@ def pair_forces(
 @parallel_kernel
 def particle_forces(
     pos, vel, omega, radius, mass, inertia, species,
-    jt_start, jt_pair, pair_out, force, torque,
-    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+    jt_start, jt_pair, hist, force, torque,
+    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
     normal_model, rolling_model, dt, gravity, block_load,
 ):  # fmt: skip
     """Complete the force on every particle and the load on every wall.
 
     Adds the j-side pair contributions, wall contacts and gravity to ``force, torque``.
-    ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``);
+    ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``) and
+    ``wall_flag (n * nw,) uint8`` marks the active ones (a compact array to scan every step);
     ``block_load (n_block, nw, 6)`` receives each block's (force on wall, torque about the
     wall origin).
     """
@@ -126,23 +130,25 @@ def particle_forces(
             tz = torque[p, 2]
             for m in range(jt_start[p], jt_start[p + 1]):
                 k = jt_pair[m]
-                fx += pair_out[k, 0]
-                fy += pair_out[k, 1]
-                fz += pair_out[k, 2]
-                tx += pair_out[k, 3]
-                ty += pair_out[k, 4]
-                tz += pair_out[k, 5]
+                fx += hist[k, H_OUT + 0]
+                fy += hist[k, H_OUT + 1]
+                fz += hist[k, H_OUT + 2]
+                tx += hist[k, H_OUT + 3]
+                ty += hist[k, H_OUT + 4]
+                tz += hist[k, H_OUT + 5]
             r = radius[p]
             x = pos[p, 0]
             y = pos[p, 1]
             z = pos[p, 2]
             for w in range(nw):
                 hk = p * nw + w
-                dist, nx, ny, nz, valid = wall_gap(wall_kind, wall_origin, wall_geom, w, x, y, z)
+                dist, nx, ny, nz, valid = wall_gap(wall_kind, wall_origin, wall_geom, w, x, y, z, r)
                 if not valid or dist >= r:
-                    if wall_hist[hk, H_ACTIVE] != 0.0:
+                    if wall_flag[hk] != 0:
                         clear_history(wall_hist, hk)
+                        wall_flag[hk] = 0
                     continue
+                wall_flag[hk] = 1
                 delta = r - dist
                 li = r - 0.5 * delta
                 wx, wy, wz = omega[p, 0], omega[p, 1], omega[p, 2]
@@ -161,16 +167,16 @@ def particle_forces(
                 tx += -li * cx + mx
                 ty += -li * cy + my
                 tz += -li * cz + mz
-                # load on the wall: -F at the contact point, torque about the wall origin
+                # load on the wall: -F at the contact point and -M_roll, torque about the wall origin
                 px = x - li * nx - wall_origin[w, 0]
                 py = y - li * ny - wall_origin[w, 1]
                 pz = z - li * nz - wall_origin[w, 2]
                 block_load[blk, w, 0] -= gx
                 block_load[blk, w, 1] -= gy
                 block_load[blk, w, 2] -= gz
-                block_load[blk, w, 3] -= py * gz - pz * gy
-                block_load[blk, w, 4] -= pz * gx - px * gz
-                block_load[blk, w, 5] -= px * gy - py * gx
+                block_load[blk, w, 3] -= py * gz - pz * gy + mx
+                block_load[blk, w, 4] -= pz * gx - px * gz + my
+                block_load[blk, w, 5] -= px * gy - py * gx + mz
             m_p = mass[p]
             force[p, 0] = fx + m_p * gravity[0]
             force[p, 1] = fy + m_p * gravity[1]

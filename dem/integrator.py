@@ -9,7 +9,7 @@ One step (spheres, world-frame angular velocity):
 
 from numba import prange
 
-from .forces import particle_forces, pair_forces
+from .forces import pair_forces, particle_forces
 from .jit import kernel, parallel_kernel
 from .walls import PRESCRIBED
 
@@ -96,17 +96,17 @@ def reduce_loads(block_load, wall_load):
 @kernel
 def compute_forces(
     pos, vel, omega, force, torque, radius, mass, inertia, species,
-    row_start, pair_j, jt_start, jt_pair, hist, pair_out,
+    row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, dt, gravity,
-    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, block_load, wall_load,
+    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
 ):  # fmt: skip
     """All forces and torques at the current positions, and the wall loads."""
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
-                row_start, pair_j, hist, pair_out, table, normal_model, rolling_model, dt,
+                row_start, pair_j, hist, table, normal_model, rolling_model, dt,
                 force, torque)  # fmt: skip
     particle_forces(pos, vel, omega, radius, mass, inertia, species,
-                    jt_start, jt_pair, pair_out, force, torque,
-                    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+                    jt_start, jt_pair, hist, force, torque,
+                    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
                     normal_model, rolling_model, dt, gravity, block_load)  # fmt: skip
     reduce_loads(block_load, wall_load)
 
@@ -115,10 +115,10 @@ def compute_forces(
 def advance(
     n_steps, t, dt, half_skin2, reference,
     pos, vel, omega, force, torque, radius, mass, inertia, species,
-    row_start, pair_j, jt_start, jt_pair, hist, pair_out,
+    row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, gravity,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
-    wall_servo, wall_table, wall_hist, block_load, wall_load,
+    wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load,
 ):  # fmt: skip
     """Run up to ``n_steps`` steps.
 
@@ -135,9 +135,9 @@ def advance(
         if exceed > 0:
             return s, t, True
         compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
-                       row_start, pair_j, jt_start, jt_pair, hist, pair_out,
+                       row_start, pair_j, jt_start, jt_pair, hist,
                        table, normal_model, rolling_model, dt, gravity,
-                       wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+                       wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
                        block_load, wall_load)  # fmt: skip
         kick(vel, omega, force, torque, mass, inertia, dt)
     return n_steps, t, False
@@ -146,14 +146,14 @@ def advance(
 @kernel
 def finish_step(
     dt, pos, vel, omega, force, torque, radius, mass, inertia, species,
-    row_start, pair_j, jt_start, jt_pair, hist, pair_out,
+    row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, gravity,
-    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, block_load, wall_load,
+    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
 ):  # fmt: skip
     """Forces and second half kick of a step whose drift is done."""
     compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
-                   row_start, pair_j, jt_start, jt_pair, hist, pair_out,
+                   row_start, pair_j, jt_start, jt_pair, hist,
                    table, normal_model, rolling_model, dt, gravity,
-                   wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+                   wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
                    block_load, wall_load)  # fmt: skip
     kick(vel, omega, force, torque, mass, inertia, dt)

@@ -1,12 +1,35 @@
-"""JIT flags of the engine in one place.
+"""JIT flags of the engine in one place, and a compile cache that cannot go stale.
 
-``kernel``: serial, cached, inlined helpers and small kernels.  ``parallel_kernel``: loops with
-``numba.prange``.  No ``fastmath``: results must not depend on reassociation, so that a run is
-bitwise reproducible for a given seed and identical across thread counts (the parallel loops
-never reduce into shared memory; see ``dem/forces.py``).
+``kernel``: serial, cached kernels.  ``parallel_kernel``: loops with ``numba.prange``.
+``inline_kernel``: small laws inlined at Numba-IR level into the loops that call them.
+``error_model="numpy"`` removes Python's division-by-zero checks from the hot loops (a zero
+divisor gives inf/nan, caught by the run's blow-up checks).  No ``fastmath``: results must not
+depend on reassociation, so a run is bitwise reproducible and identical across thread counts.
+
+Numba's on-disk cache only notices edits to the file that holds a function, not to the
+functions it calls in other files.  The engine's kernels call across modules, so the cache lives
+in a folder named after a hash of all ``dem/*.py`` sources: any edit selects a fresh folder.
+Set ``NUMBA_CACHE_DIR`` to override (then clear it yourself after editing the engine).
 """
+
+import hashlib
+import os
+from pathlib import Path
 
 import numba
 
-kernel = numba.njit(cache=True, nogil=True)
-parallel_kernel = numba.njit(cache=True, nogil=True, parallel=True)
+
+def _cache_dir() -> str:
+    sources = sorted(Path(__file__).parent.glob("*.py"))
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
+    root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return str(root / "tabletdem" / f"numba-{numba.__version__}-{digest}")
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = _cache_dir()
+
+_flags = dict(cache=True, nogil=True, error_model="numpy")
+kernel = numba.njit(**_flags)
+parallel_kernel = numba.njit(parallel=True, **_flags)
+inline_kernel = numba.njit(inline="always", **_flags)

@@ -36,7 +36,8 @@ P_TENSILE_EXP = 10  # chi [1]
 P_TANGENTIAL_MULT = 11  # k_tm [1]
 P_K1_OVERRIDE = 12  # k1 [N m^-n]; 0 means derived from E*
 P_RESTITUTION = 13  # e [1], kept for reporting
-N_PARAM = 14
+P_SHEAR_RATIO = 14  # sqrt(4 G* / E*) = sqrt(S_t / S_n) of Hertz-Mindlin [1]
+N_PARAM = 15
 
 
 @dataclass(frozen=True)
@@ -175,6 +176,7 @@ def _row(a: Material, b: Material, it: Interaction) -> np.ndarray:
     row[P_TANGENTIAL_MULT] = it.tangential_stiffness_multiplier
     row[P_K1_OVERRIDE] = it.stiffness
     row[P_RESTITUTION] = it.restitution
+    row[P_SHEAR_RATIO] = math.sqrt(4.0 * row[P_EFF_SHEAR] / row[P_EFF_YOUNG])
     return row
 
 

@@ -187,7 +187,6 @@ class NeighbourList:
         self.jt_start = np.zeros(n + 1, np.int64)
         self.jt_pair = np.zeros(self.capacity, np.int64)
         self.hist = np.zeros((self.capacity, N_HIST))
-        self.pair_out = np.zeros((self.capacity, 6))
         self.reference = np.zeros((n, 3))
         self.builds = 0
         self.grows = 0
@@ -219,7 +218,6 @@ class NeighbourList:
         carry_history(old_start, old_j, old_hist, row_start, pair_j, hist)
         if self.jt_pair.shape[0] != self.capacity:
             self.jt_pair = np.zeros(self.capacity, np.int64)
-            self.pair_out = np.zeros((self.capacity, 6))
         transpose_pairs(row_start, pair_j, self.jt_start, self.jt_pair)
         self.row_start, self.pair_j, self.hist = row_start, pair_j, hist
         self.reference[:] = pos
@@ -239,7 +237,8 @@ class NeighbourList:
         np.add.at(start, np.asarray(i, np.int64) + 1, 1)
         self.row_start = np.cumsum(start)
         self.pair_j = np.asarray(j, np.int64).copy()
-        self.hist = np.asarray(hist, float).copy()
+        self.hist = np.zeros((len(i), N_HIST))
+        self.hist[:, : np.shape(hist)[1]] = hist
         if self.hist.shape[0] == 0:
             self.pair_j = np.zeros(1, np.int64)
             self.hist = np.zeros((1, N_HIST))

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from . import serialize
-from .contact_laws import N_HIST, NORMAL_MODELS, ROLLING_MODELS
+from .contact_laws import H_ACTIVE, N_HIST, N_STATE, NORMAL_MODELS, ROLLING_MODELS
 from .diagnostics import pair_stats, wall_stats
 from .forces import empty_block_load
 from .integrator import advance, compute_forces, finish_step
@@ -120,6 +120,7 @@ class Simulation:
         self._packed = pack_walls(self.walls)
         nw = len(self.walls)
         self.wall_hist = np.zeros((max(n * nw, 1), N_HIST))
+        self.wall_flag = np.zeros(max(n * nw, 1), np.uint8)
         self.block_load = empty_block_load(n, nw)
         self.wall_load = np.zeros((nw, 6))
         self.skin = float(skin) if skin is not None else 0.5 * float(self.radii.max())
@@ -192,9 +193,9 @@ class Simulation:
         compute_forces(
             self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
             self.radii, self.masses, self.inertia, self.species,
-            nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+            nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
             self.table, NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model],
-            self.dt, self.gravity, *self._wall_args(), self.wall_table, self.wall_hist,
+            self.dt, self.gravity, *self._wall_args(), self.wall_table, self.wall_hist, self.wall_flag,
             self.block_load, self.wall_load,
         )  # fmt: skip
 
@@ -207,10 +208,10 @@ class Simulation:
                 m, self.time, self.dt, (0.5 * self.skin) ** 2, nl.reference,
                 self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
                 self.radii, self.masses, self.inertia, self.species,
-                nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+                nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
                 self.table, normal, rolling, self.gravity,
                 p.kind, p.origin, p.geom, p.velocity, p.motion_kind, p.motion_table, p.servo,
-                self.wall_table, self.wall_hist, self.block_load, self.wall_load,
+                self.wall_table, self.wall_hist, self.wall_flag, self.block_load, self.wall_load,
             )  # fmt: skip
             self.step += done
             m -= done
@@ -221,9 +222,9 @@ class Simulation:
                 finish_step(
                     self.dt, self.positions, self.velocities, self.angular_velocities,
                     self.force, self.torque, self.radii, self.masses, self.inertia, self.species,
-                    nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist, nl.pair_out,
+                    nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
                     self.table, normal, rolling, self.gravity,
-                    p.kind, p.origin, p.geom, p.velocity, self.wall_table, self.wall_hist,
+                    p.kind, p.origin, p.geom, p.velocity, self.wall_table, self.wall_hist, self.wall_flag,
                     self.block_load, self.wall_load,
                 )  # fmt: skip
                 self.step += 1
@@ -396,8 +397,8 @@ class Simulation:
                 "species": (("particle",), self.species, {"units": "1"}),
                 "contact_i": (("contact",), ci.astype(np.int64), {"units": "1"}),
                 "contact_j": (("contact",), cj.astype(np.int64), {"units": "1"}),
-                "contact_history": (("contact", "history"), ch, {"units": "1"}),
-                "wall_history": (("wall_contact", "history"), self.wall_hist, {"units": "1"}),
+                "contact_history": (("contact", "history"), ch[:, :N_STATE], {"units": "1"}),
+                "wall_history": (("wall_contact", "history"), self.wall_hist[:, :N_STATE], {"units": "1"}),
                 "wall_origin": (("wall", "xyz"), self._packed.origin, {"units": "m"}),
                 "wall_velocity": (("wall", "xyz"), self._packed.velocity, {"units": "m s-1"}),
                 "wall_load": (("wall", "load"), self.wall_load, {"units": "1"}),
@@ -439,7 +440,8 @@ class Simulation:
         )  # fmt: skip
         sim.force[:] = ds["force"].values
         sim.torque[:] = ds["torque"].values
-        sim.wall_hist[:] = ds["wall_history"].values
+        sim.wall_hist[:, :N_STATE] = ds["wall_history"].values
+        sim.wall_flag[:] = (sim.wall_hist[:, H_ACTIVE] != 0.0).astype(np.uint8)
         sim._packed.origin[:] = ds["wall_origin"].values
         sim._packed.velocity[:] = ds["wall_velocity"].values
         sim.wall_load[:] = ds["wall_load"].values

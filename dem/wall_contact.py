@@ -2,16 +2,17 @@
 
 import math
 
-from .jit import kernel
+from .jit import inline_kernel
 from .walls import CYLINDER, PLANE, PUNCH
 
 
-@kernel
-def wall_gap(kind, origin, geom, w, x, y, z):
+@inline_kernel
+def wall_gap(kind, origin, geom, w, x, y, z, r):
     """Distance from the point (x, y, z) to wall ``w`` and the unit normal into the particle side.
 
     Returns (distance [m], nx, ny, nz, valid).  ``valid`` is False where the wall has no surface
-    facing the point (outside a punch face, beyond a die's height range, on a die axis).
+    facing the point (outside a punch face, beyond a die's height range, on a die axis) or,
+    as a shortcut that skips the square root, where a sphere of radius ``r`` [m] cannot touch it.
     """
     ox = origin[w, 0]
     oy = origin[w, 1]
@@ -28,7 +29,11 @@ def wall_gap(kind, origin, geom, w, x, y, z):
             return 0.0, 0.0, 0.0, 0.0, False
         dx = x - ox
         dy = y - oy
-        rho = math.sqrt(dx * dx + dy * dy)
+        rho2 = dx * dx + dy * dy
+        inner = geom[w, 0] - r
+        if inner > 0.0 and rho2 < inner * inner:
+            return 0.0, 0.0, 0.0, 0.0, False
+        rho = math.sqrt(rho2)
         if rho == 0.0:
             return 0.0, 0.0, 0.0, 0.0, False
         return geom[w, 0] - rho, -dx / rho, -dy / rho, 0.0, True
@@ -46,6 +51,9 @@ def wall_gap(kind, origin, geom, w, x, y, z):
         # concave cup: sphere of radius rc centred on the axis at oz + s (rc - h)
         zc = oz + s * (rc - geom[w, 3])
         dz = z - zc
+        inner = rc - r
+        if rho2 + dz * dz < inner * inner:
+            return 0.0, 0.0, 0.0, 0.0, False
         d = math.sqrt(rho2 + dz * dz)
         if d == 0.0 or -s * dz <= 0.0:
             return 0.0, 0.0, 0.0, 0.0, False
