@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import shlex
 import sys
 from pathlib import Path
@@ -57,39 +56,22 @@ def estimate(sim, cfg: RunConfig) -> str:
 
 
 def _save_checkpoint(sim, cfg: RunConfig, path: Path) -> None:
-    """Engine checkpoint plus the records so far and the config hash, written atomically."""
-    import xarray as xr
-
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        sim.save_checkpoint(tmp)
-        rec = {k: np.asarray(v) for k, v in (sim.records or {}).items()}
-        data = {k: ((("record",) + tuple(f"{k}_{i}" for i in range(1, v.ndim))), v)
-                for k, v in rec.items()}  # fmt: skip
-        xr.Dataset(data, attrs={"config_sha256": cfg.sha256}).to_netcdf(
-            tmp, mode="a", group="tabletdem_records", engine="netcdf4")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    """Engine checkpoint (state, history, records) tagged with the config hash."""
+    sim.save_checkpoint(path, attrs={"config_sha256": cfg.sha256})
 
 
 def _resume(path: Path, cfg: RunConfig, threads: int):
-    import xarray as xr
-
-    from .simulation import Simulation
+    from .simulation import Simulation, checkpoint_attrs
 
     if not path.is_file():
         raise ConfigError(f"--resume: checkpoint not found: {path}", "--resume")
     try:
-        with xr.open_dataset(path, group="tabletdem_records") as g:
-            grp = g.load()
+        attrs = checkpoint_attrs(path)
     except OSError:
-        raise ConfigError(f"--resume: {path} has no TabletDEM records group; was it written by "
-                          "'tabletdem simulate --checkpoint'?", "--resume") from None
-    if grp.attrs.get("config_sha256") != cfg.sha256:
+        raise ConfigError(f"--resume: {path} is not a readable checkpoint", "--resume") from None
+    if attrs.get("config_sha256") != cfg.sha256:
         raise ConfigError(f"--resume: {path} was written by a different config (sha256 "
-                          f"{grp.attrs.get('config_sha256', '?')[:12]} != {cfg.sha256[:12]})",
+                          f"{str(attrs.get('config_sha256', '?'))[:12]} != {cfg.sha256[:12]})",
                           "--resume")
     import numba
 
@@ -98,7 +80,6 @@ def _resume(path: Path, cfg: RunConfig, threads: int):
                           "(threads available)", "--threads")
     sim = Simulation.load_checkpoint(path)
     sim.threads = threads
-    sim.records = {k: list(grp[k].values) for k in grp.data_vars}
     return sim
 
 

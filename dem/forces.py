@@ -11,7 +11,7 @@ is bitwise identical for any thread count.
 import math
 
 import numpy as np
-from numba import prange
+from numba import literally, prange
 
 from .contact_laws import H_ACTIVE, H_OUT, clear_history, contact_response
 from .jit import parallel_kernel
@@ -31,6 +31,8 @@ def pair_forces(
     Writes ``force, torque (n, 3)``: the i-side sums; ``hist[k, H_OUT:H_OUT + 6] = (F on j, T on j)``.
     Separated pairs get zero output and their history cleared.
     """
+    literally(normal_model)
+    literally(rolling_model)
     n = pos.shape[0]
     for i in prange(n):
         fx = 0.0
@@ -114,6 +116,8 @@ def particle_forces(
     ``block_load (n_block, nw, 6)`` receives each block's (force on wall, torque about the
     wall origin).
     """
+    literally(normal_model)
+    literally(rolling_model)
     n = pos.shape[0]
     nw = wall_kind.shape[0]
     nblock = (n + BLOCK - 1) // BLOCK

@@ -7,8 +7,15 @@ One step (spheres, world-frame angular velocity):
 4. ``v += dt/2 F/m``, ``w += dt/2 T/I`` (inside ``particle_forces``' caller, :func:`kick`).
 """
 
-from numba import prange
+from numba import literally, prange
 
+from .contact_laws import (
+    NORMAL_EEPA,
+    NORMAL_HERTZ,
+    ROLLING_CONSTANT_TORQUE,
+    ROLLING_ELASTIC_PLASTIC,
+    ROLLING_NONE,
+)
 from .forces import pair_forces, particle_forces
 from .jit import kernel, parallel_kernel
 from .walls import PRESCRIBED
@@ -101,6 +108,8 @@ def compute_forces(
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
 ):  # fmt: skip
     """All forces and torques at the current positions, and the wall loads."""
+    literally(normal_model)
+    literally(rolling_model)
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
                 row_start, pair_j, hist, table, normal_model, rolling_model, dt,
                 force, torque)  # fmt: skip
@@ -111,22 +120,36 @@ def compute_forces(
     reduce_loads(block_load, wall_load)
 
 
-@kernel
-def advance(
-    n_steps, t, dt, half_skin2, reference,
-    pos, vel, omega, force, torque, radius, mass, inertia, species,
-    row_start, pair_j, jt_start, jt_pair, hist,
-    table, normal_model, rolling_model, gravity,
-    wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
-    wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load,
-):  # fmt: skip
-    """Run up to ``n_steps`` steps.
+MODE_ADVANCE, MODE_FINISH, MODE_FORCES = 0, 1, 2
 
-    Returns (steps completed, new time, rebuild needed).  When a particle has moved more than
-    skin/2 the loop returns right after the drift of the next step (positions and walls moved,
-    forces pending): the caller rebuilds the list and finishes that step with
-    :func:`finish_step`.
+
+@kernel
+def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table, normal_model,
+           rolling_model, gravity, walls):  # fmt: skip
+    """The step loop, compiled once per (normal, rolling) model pair (``literally``).
+
+    ``MODE_ADVANCE``: run up to ``n_steps`` steps; when a particle has moved more than skin/2
+    return right after the drift of that step (positions and walls moved, forces pending) so
+    the caller can rebuild the neighbour list and finish it with ``MODE_FINISH`` (forces and
+    second half kick).  ``MODE_FORCES``: forces at the current state only.  Returns (steps
+    completed, time [s], rebuild needed).
     """
+    literally(normal_model)
+    literally(rolling_model)
+    pos, vel, omega, force, torque, radius, mass, inertia, species = particles
+    row_start, pair_j, jt_start, jt_pair, hist = pairs
+    (wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
+     wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load) = walls  # fmt: skip
+    if mode != MODE_ADVANCE:
+        compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
+                       row_start, pair_j, jt_start, jt_pair, hist,
+                       table, normal_model, rolling_model, dt, gravity,
+                       wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
+                       block_load, wall_load)  # fmt: skip
+        if mode == MODE_FORCES:
+            return 0, t, False
+        kick(vel, omega, force, torque, mass, inertia, dt)
+        return 1, t, False
     for s in range(n_steps):
         exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
         move_walls(t, dt, wall_origin, wall_vel, wall_motion_kind, wall_motion_table, wall_servo,
@@ -143,17 +166,53 @@ def advance(
     return n_steps, t, False
 
 
+# One cached entry point per (normal, rolling) model pair, so that a run compiles only the
+# pair it uses, with the models as compile-time constants inside the loop (a run-time branch
+# on them costs the Hertz path about 4x: the EEPA branch's calls block LLVM's optimisation).
+# Arguments as in :func:`_steps` without the two models.
+
+
 @kernel
-def finish_step(
-    dt, pos, vel, omega, force, torque, radius, mass, inertia, species,
-    row_start, pair_j, jt_start, jt_pair, hist,
-    table, normal_model, rolling_model, gravity,
-    wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
-):  # fmt: skip
-    """Forces and second half kick of a step whose drift is done."""
-    compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
-                   row_start, pair_j, jt_start, jt_pair, hist,
-                   table, normal_model, rolling_model, dt, gravity,
-                   wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                   block_load, wall_load)  # fmt: skip
-    kick(vel, omega, force, torque, mass, inertia, dt)
+def steps_hertz_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ, ROLLING_NONE,
+                  gravity, walls)  # fmt: skip
+
+
+@kernel
+def steps_hertz_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
+                  ROLLING_CONSTANT_TORQUE, gravity, walls)  # fmt: skip
+
+
+@kernel
+def steps_hertz_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls)  # fmt: skip
+
+
+@kernel
+def steps_eepa_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA, ROLLING_NONE,
+                  gravity, walls)  # fmt: skip
+
+
+@kernel
+def steps_eepa_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
+                  ROLLING_CONSTANT_TORQUE, gravity, walls)  # fmt: skip
+
+
+@kernel
+def steps_eepa_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+    return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls)  # fmt: skip
+
+
+STEPS = {
+    (NORMAL_HERTZ, ROLLING_NONE): steps_hertz_none,
+    (NORMAL_HERTZ, ROLLING_CONSTANT_TORQUE): steps_hertz_constant_torque,
+    (NORMAL_HERTZ, ROLLING_ELASTIC_PLASTIC): steps_hertz_elastic_plastic,
+    (NORMAL_EEPA, ROLLING_NONE): steps_eepa_none,
+    (NORMAL_EEPA, ROLLING_CONSTANT_TORQUE): steps_eepa_constant_torque,
+    (NORMAL_EEPA, ROLLING_ELASTIC_PLASTIC): steps_eepa_elastic_plastic,
+}

@@ -18,7 +18,7 @@ from . import serialize
 from .contact_laws import H_ACTIVE, N_HIST, N_STATE, NORMAL_MODELS, ROLLING_MODELS
 from .diagnostics import pair_stats, wall_stats
 from .forces import empty_block_load
-from .integrator import advance, compute_forces, finish_step
+from .integrator import MODE_ADVANCE, MODE_FINISH, MODE_FORCES, STEPS
 from .materials import Interaction, Material, pair_table, wall_table
 from .neighbour import NeighbourList
 from .timestep import estimates
@@ -184,49 +184,34 @@ class Simulation:
             )
 
     # ------------------------------------------------------------------ kernels glue
-    def _wall_args(self):
-        p = self._packed
-        return p.kind, p.origin, p.geom, p.velocity
+    def _kernel_args(self):
+        p, nl = self._packed, self.nl
+        particles = (self.positions, self.velocities, self.angular_velocities, self.force,
+                     self.torque, self.radii, self.masses, self.inertia, self.species)  # fmt: skip
+        pairs = (nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist)
+        walls = (p.kind, p.origin, p.geom, p.velocity, p.motion_kind, p.motion_table, p.servo,
+                 self.wall_table, self.wall_hist, self.wall_flag, self.block_load,
+                 self.wall_load)  # fmt: skip
+        return particles, pairs, walls
+
+    def _steps(self, mode: int, m: int):
+        particles, pairs, walls = self._kernel_args()
+        kernel = STEPS[NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model]]
+        return kernel(mode, m, self.time, self.dt, (0.5 * self.skin) ** 2, self.nl.reference,
+                      particles, pairs, self.table, self.gravity, walls)  # fmt: skip
 
     def _compute_forces(self) -> None:
-        nl = self.nl
-        compute_forces(
-            self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
-            self.radii, self.masses, self.inertia, self.species,
-            nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
-            self.table, NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model],
-            self.dt, self.gravity, *self._wall_args(), self.wall_table, self.wall_hist, self.wall_flag,
-            self.block_load, self.wall_load,
-        )  # fmt: skip
+        self._steps(MODE_FORCES, 0)
 
     def _advance(self, m: int) -> None:
-        p = self._packed
-        normal, rolling = NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model]
         while m > 0:
-            nl = self.nl
-            done, t, need = advance(
-                m, self.time, self.dt, (0.5 * self.skin) ** 2, nl.reference,
-                self.positions, self.velocities, self.angular_velocities, self.force, self.torque,
-                self.radii, self.masses, self.inertia, self.species,
-                nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
-                self.table, normal, rolling, self.gravity,
-                p.kind, p.origin, p.geom, p.velocity, p.motion_kind, p.motion_table, p.servo,
-                self.wall_table, self.wall_hist, self.wall_flag, self.block_load, self.wall_load,
-            )  # fmt: skip
+            done, t, need = self._steps(MODE_ADVANCE, m)
             self.step += done
             m -= done
             self.time = t
             if need:
                 self.nl.build(self.positions, self.radii)
-                nl = self.nl
-                finish_step(
-                    self.dt, self.positions, self.velocities, self.angular_velocities,
-                    self.force, self.torque, self.radii, self.masses, self.inertia, self.species,
-                    nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist,
-                    self.table, normal, rolling, self.gravity,
-                    p.kind, p.origin, p.geom, p.velocity, self.wall_table, self.wall_hist, self.wall_flag,
-                    self.block_load, self.wall_load,
-                )  # fmt: skip
+                self._steps(MODE_FINISH, 1)
                 self.step += 1
                 m -= 1
 
@@ -380,8 +365,12 @@ class Simulation:
             "max_stability_number": self.max_stability_number,
         }
 
-    def save_checkpoint(self, path) -> None:
-        """Write the complete state, contact history included, to a netCDF file (atomic)."""
+    def save_checkpoint(self, path, attrs: dict | None = None) -> None:
+        """Write the complete state, contact history and records included, to a netCDF file.
+
+        Written to a temporary name and renamed (atomic).  ``attrs`` are extra global
+        attributes (e.g. a config hash) returned by :func:`checkpoint_attrs`.
+        """
         import xarray as xr
 
         ci, cj, ch = self.nl.active_contacts()
@@ -409,11 +398,21 @@ class Simulation:
                 "step": self.step,
                 "stability_number": self.stability_number,
                 "setup": json.dumps(self._setup_dict()),
+                **(attrs or {}),
             },
         )
+        rec = {k: np.asarray(v) for k, v in self.records.items()}
+        records = xr.Dataset(
+            {k: (("record", *(f"{k}_{d}" for d in range(1, v.ndim))), v) for k, v in rec.items()}
+        )
         tmp = f"{path}.tmp{os.getpid()}"
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
+        try:
+            ds.to_netcdf(tmp)
+            records.to_netcdf(tmp, mode="a", group="records")
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
     @classmethod
     def load_checkpoint(cls, path) -> Simulation:
@@ -450,7 +449,17 @@ class Simulation:
         sim.time = float(ds.attrs["time"])
         sim.step = int(ds.attrs["step"])
         sim.stability_number = float(ds.attrs["stability_number"])
+        with xr.open_dataset(path, group="records") as g:
+            sim.records = {k: list(g[k].values) for k in g.data_vars}
         return sim
 
 
-__all__ = ["Simulation", "SimulationError", "Interaction", "Material"]
+def checkpoint_attrs(path) -> dict:
+    """Global attributes of a checkpoint file (without loading the state)."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return dict(ds.attrs)
+
+
+__all__ = ["Simulation", "SimulationError", "Interaction", "Material", "checkpoint_attrs"]
