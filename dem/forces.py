@@ -106,11 +106,13 @@ def particle_forces(
     pos, vel, omega, radius, mass, inertia, species,
     jt_start, jt_pair, hist, force, torque,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-    normal_model, rolling_model, dt, gravity, block_load,
+    normal_model, rolling_model, dt, gravity, block_load, kick_dt,
 ):  # fmt: skip
     """Complete the force on every particle and the load on every wall.
 
-    Adds the j-side pair contributions, wall contacts and gravity to ``force, torque``.
+    Adds the j-side pair contributions, wall contacts and gravity to ``force, torque``, then
+    applies the second half kick ``v += kick_dt F/m``, ``w += kick_dt T/I`` (``kick_dt`` =
+    dt/2 in a step, 0 for a force evaluation alone).
     ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``) and
     ``wall_flag (n * nw,) uint8`` marks the active ones (a compact array to scan every step);
     ``block_load (n_block, nw, 6)`` receives each block's (force on wall, torque about the
@@ -182,12 +184,24 @@ def particle_forces(
                 block_load[blk, w, 4] -= pz * gx - px * gz + my
                 block_load[blk, w, 5] -= px * gy - py * gx + mz
             m_p = mass[p]
-            force[p, 0] = fx + m_p * gravity[0]
-            force[p, 1] = fy + m_p * gravity[1]
-            force[p, 2] = fz + m_p * gravity[2]
+            fx += m_p * gravity[0]
+            fy += m_p * gravity[1]
+            fz += m_p * gravity[2]
+            force[p, 0] = fx
+            force[p, 1] = fy
+            force[p, 2] = fz
             torque[p, 0] = tx
             torque[p, 1] = ty
             torque[p, 2] = tz
+            # second half kick of velocity Verlet, fused here to save a pass over the particles
+            im = kick_dt / m_p
+            ii = kick_dt / inertia[p]
+            vel[p, 0] += im * fx
+            vel[p, 1] += im * fy
+            vel[p, 2] += im * fz
+            omega[p, 0] += ii * tx
+            omega[p, 1] += ii * ty
+            omega[p, 2] += ii * tz
 
 
 def n_blocks(n: int) -> int:

@@ -4,7 +4,7 @@ One step (spheres, world-frame angular velocity):
 1. ``v += dt/2 F/m``, ``x += dt v``, ``w += dt/2 T/I``  (:func:`kick_drift`);
 2. walls take their velocity for this step (prescribed table or servo) and move;
 3. forces at the new positions with the half-step velocities (as LIGGGHTS ``nve/sphere``);
-4. ``v += dt/2 F/m``, ``w += dt/2 T/I`` (inside ``particle_forces``' caller, :func:`kick`).
+4. ``v += dt/2 F/m``, ``w += dt/2 T/I``, fused into ``dem.forces.particle_forces``.
 """
 
 from numba import literally, prange
@@ -40,19 +40,6 @@ def kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, hal
         if d2 > half_skin2:
             exceed += 1
     return exceed
-
-
-@parallel_kernel
-def kick(vel, omega, force, torque, mass, inertia, dt):
-    """Second half kick."""
-    n = vel.shape[0]
-    h = 0.5 * dt
-    for p in prange(n):
-        im = h / mass[p]
-        ii = h / inertia[p]
-        for c in range(3):
-            vel[p, c] += im * force[p, c]
-            omega[p, c] += ii * torque[p, c]
 
 
 @kernel
@@ -106,8 +93,10 @@ def compute_forces(
     row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, dt, gravity,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
+    kick_dt,
 ):  # fmt: skip
-    """All forces and torques at the current positions, and the wall loads."""
+    """All forces and torques at the current positions and the wall loads, then the second
+    half kick with ``kick_dt`` [s] (0: forces only)."""
     literally(normal_model)
     literally(rolling_model)
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
@@ -116,7 +105,7 @@ def compute_forces(
     particle_forces(pos, vel, omega, radius, mass, inertia, species,
                     jt_start, jt_pair, hist, force, torque,
                     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                    normal_model, rolling_model, dt, gravity, block_load)  # fmt: skip
+                    normal_model, rolling_model, dt, gravity, block_load, kick_dt)  # fmt: skip
     reduce_loads(block_load, wall_load)
 
 
@@ -145,10 +134,9 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
                        row_start, pair_j, jt_start, jt_pair, hist,
                        table, normal_model, rolling_model, dt, gravity,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load)  # fmt: skip
+                       block_load, wall_load, 0.0 if mode == MODE_FORCES else 0.5 * dt)  # fmt: skip
         if mode == MODE_FORCES:
             return 0, t, False
-        kick(vel, omega, force, torque, mass, inertia, dt)
         return 1, t, False
     for s in range(n_steps):
         exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
@@ -161,8 +149,7 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
                        row_start, pair_j, jt_start, jt_pair, hist,
                        table, normal_model, rolling_model, dt, gravity,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load)  # fmt: skip
-        kick(vel, omega, force, torque, mass, inertia, dt)
+                       block_load, wall_load, 0.5 * dt)  # fmt: skip
     return n_steps, t, False
 
 
