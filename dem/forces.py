@@ -50,7 +50,7 @@ def pair_forces(
             dz = pos[i, 2] - pos[j, 2]
             rs = ri + radius[j]
             d2 = dx * dx + dy * dy + dz * dz
-            if d2 >= rs * rs:
+            if not d2 < rs * rs:  # (a NaN distance is no contact: a NaN stays where it is)
                 if hist[k, H_ACTIVE] != 0.0:
                     clear_history(hist, k)
                 for c in range(6):
@@ -149,7 +149,7 @@ def particle_forces(
             for w in range(nw):
                 hk = p * nw + w
                 dist, nx, ny, nz, valid = wall_gap(wall_kind, wall_origin, wall_geom, w, x, y, z, r)
-                if not valid or dist >= r:
+                if not valid or not dist < r:
                     if wall_flag[hk] != 0:
                         clear_history(wall_hist, hk)
                         wall_flag[hk] = 0

@@ -55,7 +55,7 @@ def move_walls(t, dt, origin, wall_vel, motion_kind, motion_table, servo, wall_l
             vy = 0.0
             vz = 0.0
             for s in range(motion_table.shape[1]):
-                if t >= motion_table[w, s, 0]:
+                if t + 0.5 * dt >= motion_table[w, s, 0]:  # segment starts on the step grid
                     vx = motion_table[w, s, 1]
                     vy = motion_table[w, s, 2]
                     vz = motion_table[w, s, 3]

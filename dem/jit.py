@@ -8,20 +8,34 @@ depend on reassociation, so a run is bitwise reproducible and identical across t
 
 Numba's on-disk cache only notices edits to the file that holds a function, not to the
 functions it calls in other files.  The engine's kernels call across modules, so the cache lives
-in a folder named after a hash of all ``dem/*.py`` sources: any edit selects a fresh folder.
+in a folder named after a hash of the kernel modules' sources (and of the modules they import
+from): any edit to them selects a fresh folder.
 Set ``NUMBA_CACHE_DIR`` to override (then clear it yourself after editing the engine).
 """
 
 import hashlib
 import os
+import re
 from pathlib import Path
 
 import numba
 
 
+def _kernel_sources() -> list[Path]:
+    """Modules holding kernels (they import this module) and the modules they import from."""
+    here = Path(__file__).parent
+    chosen = {Path(__file__)}
+    for path in here.glob("*.py"):
+        text = path.read_text()
+        if "from .jit import" in text:
+            chosen.add(path)
+            for name in re.findall(r"^from \.(\w+) import", text, re.MULTILINE):
+                chosen.add(here / f"{name}.py")
+    return sorted(p for p in chosen if p.exists())
+
+
 def _cache_dir() -> str:
-    sources = sorted(Path(__file__).parent.glob("*.py"))
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()[:16]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in _kernel_sources())).hexdigest()[:16]
     root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     return str(root / "tabletdem" / f"numba-{numba.__version__}-{digest}")
 

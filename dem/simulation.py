@@ -46,8 +46,9 @@ class Simulation:
     max_overlap_fraction : a contact overlap above this fraction of the smaller radius stops
         the run (blow-up guard).
     check_interval : steps between stability and blow-up checks.
-    max_stability_number : largest allowed ``omega_max dt`` (2 is the undamped limit of one
-        contact; the default 0.8 leaves room for many contacts per particle).
+    max_stability_number : largest allowed ``omega_max dt``, with omega_max the largest
+        per-particle estimate of ``dem.diagnostics.pair_stats`` (sums over a particle's
+        contacts; 2 is the undamped limit of a linear oscillator, less with damping).
     """
 
     def __init__(
@@ -68,7 +69,7 @@ class Simulation:
         angular_velocities=None,
         max_overlap_fraction: float = 0.3,
         check_interval: int = 50,
-        max_stability_number: float = 0.8,
+        max_stability_number: float = 1.0,
         check_time_step: bool = True,
         _restore: bool = False,
     ):
@@ -210,6 +211,8 @@ class Simulation:
             m -= done
             self.time = t
             if need:
+                if not np.isfinite(self.positions).all():
+                    self.check()  # a SimulationError naming the particle
                 self.nl.build(self.positions, self.radii)
                 self._steps(MODE_FINISH, 1)
                 self.step += 1
@@ -217,7 +220,7 @@ class Simulation:
 
     def _stats(self):
         n, nw = self.n, len(self.walls)
-        count = np.zeros(n, np.int64)
+        count = np.zeros(n, np.int64)  # contacts per particle (both members)
         ratio = np.zeros(n)
         w2 = np.zeros(n)
         pair_stats(self.positions, self.radii, self.masses, self.species, self.nl.row_start,
@@ -342,7 +345,7 @@ class Simulation:
 
     def contact_count(self) -> int:
         """Particle-particle contacts with positive overlap."""
-        return int(self._stats()[0].sum())
+        return int(self._stats()[0].sum()) // 2
 
     def coordination_number(self) -> float:
         """Z = 2 N_c / N_p (particle-particle contacts only)."""
