@@ -101,6 +101,9 @@ def make_sim(pos, radii, die_radius, threads, punch=None, vel=None, omega=None):
         threads=threads,
         velocities=None if vel is None else np.array(vel, dtype=float),
         angular_velocities=None if omega is None else np.array(omega, dtype=float),
+        # 'compress' squeezes these soft spheres (E = 5e7 Pa) by 20 % of the bed height: the
+        # largest overlaps pass 30 % of the radius (LIGGGHTS has no such guard); allow 60 %.
+        max_overlap_fraction=0.6,
     )
 
 

@@ -106,13 +106,16 @@ def particle_forces(
     pos, vel, omega, radius, mass, inertia, species,
     jt_start, jt_pair, hist, force, torque,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-    normal_model, rolling_model, dt, gravity, block_load, kick_dt,
+    normal_model, rolling_model, dt, gravity, block_load, kick_dt, drift, reference, half_skin2,
 ):  # fmt: skip
     """Complete the force on every particle and the load on every wall.
 
     Adds the j-side pair contributions, wall contacts and gravity to ``force, torque``, then
     applies the second half kick ``v += kick_dt F/m``, ``w += kick_dt T/I`` (``kick_dt`` =
-    dt/2 in a step, 0 for a force evaluation alone).
+    dt/2 in a step, 0 for a force evaluation alone).  With ``drift`` it goes on with the
+    first half kick and the drift of the next step (the same operations in the same order as
+    separate passes, so results are unchanged) and returns how many particles then moved more
+    than skin/2 from ``reference`` (``half_skin2`` = (skin/2)^2); otherwise it returns 0.
     ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``) and
     ``wall_flag (n * nw,) uint8`` marks the active ones (a compact array to scan every step);
     ``block_load (n_block, nw, 6)`` receives each block's (force on wall, torque about the
@@ -123,6 +126,7 @@ def particle_forces(
     n = pos.shape[0]
     nw = wall_kind.shape[0]
     nblock = (n + BLOCK - 1) // BLOCK
+    exceed = 0
     for blk in prange(nblock):
         for w in range(nw):
             for c in range(6):
@@ -202,6 +206,22 @@ def particle_forces(
             omega[p, 0] += ii * tx
             omega[p, 1] += ii * ty
             omega[p, 2] += ii * tz
+            if drift:  # first half kick and drift of the next step
+                vel[p, 0] += im * fx
+                vel[p, 1] += im * fy
+                vel[p, 2] += im * fz
+                omega[p, 0] += ii * tx
+                omega[p, 1] += ii * ty
+                omega[p, 2] += ii * tz
+                pos[p, 0] += dt * vel[p, 0]
+                pos[p, 1] += dt * vel[p, 1]
+                pos[p, 2] += dt * vel[p, 2]
+                ex = pos[p, 0] - reference[p, 0]
+                ey = pos[p, 1] - reference[p, 1]
+                ez = pos[p, 2] - reference[p, 2]
+                if ex * ex + ey * ey + ez * ez > half_skin2:
+                    exceed += 1
+    return exceed
 
 
 def n_blocks(n: int) -> int:

@@ -93,20 +93,24 @@ def compute_forces(
     row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, dt, gravity,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
-    kick_dt,
+    kick_dt, drift, reference, half_skin2,
 ):  # fmt: skip
     """All forces and torques at the current positions and the wall loads, then the second
-    half kick with ``kick_dt`` [s] (0: forces only)."""
+    half kick with ``kick_dt`` [s] (0: forces only) and, with ``drift``, the first half kick
+    and drift of the next step.  Returns the number of particles past skin/2 (0 without drift).
+    """
     literally(normal_model)
     literally(rolling_model)
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
                 row_start, pair_j, hist, table, normal_model, rolling_model, dt,
                 force, torque)  # fmt: skip
-    particle_forces(pos, vel, omega, radius, mass, inertia, species,
+    exceed = particle_forces(pos, vel, omega, radius, mass, inertia, species,
                     jt_start, jt_pair, hist, force, torque,
                     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                    normal_model, rolling_model, dt, gravity, block_load, kick_dt)  # fmt: skip
+                    normal_model, rolling_model, dt, gravity, block_load, kick_dt, drift,
+                    reference, half_skin2)  # fmt: skip
     reduce_loads(block_load, wall_load)
+    return exceed
 
 
 MODE_ADVANCE, MODE_FINISH, MODE_FORCES = 0, 1, 2
@@ -130,26 +134,33 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
     (wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
      wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load) = walls  # fmt: skip
     if mode != MODE_ADVANCE:
+        kick_dt = 0.0 if mode == MODE_FORCES else 0.5 * dt
         compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
                        row_start, pair_j, jt_start, jt_pair, hist,
                        table, normal_model, rolling_model, dt, gravity,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load, 0.0 if mode == MODE_FORCES else 0.5 * dt)  # fmt: skip
+                       block_load, wall_load, kick_dt, False, reference, half_skin2)  # fmt: skip
         if mode == MODE_FORCES:
             return 0, t, False
         return 1, t, False
+    if n_steps <= 0:
+        return 0, t, False
+    # step 1: first half kick and drift; then each force pass also drifts the next step,
+    # except the last, which ends on synchronous positions and velocities (2 passes a step)
+    exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
     for s in range(n_steps):
-        exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
         move_walls(t, dt, wall_origin, wall_vel, wall_motion_kind, wall_motion_table, wall_servo,
                    wall_load)  # fmt: skip
         t += dt
         if exceed > 0:
             return s, t, True
-        compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
-                       row_start, pair_j, jt_start, jt_pair, hist,
-                       table, normal_model, rolling_model, dt, gravity,
-                       wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load, 0.5 * dt)  # fmt: skip
+        drift = s < n_steps - 1
+        exceed = compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
+                                row_start, pair_j, jt_start, jt_pair, hist,
+                                table, normal_model, rolling_model, dt, gravity,
+                                wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+                                wall_flag, block_load, wall_load, 0.5 * dt, drift,
+                                reference, half_skin2)  # fmt: skip
     return n_steps, t, False
 
 

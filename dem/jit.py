@@ -43,6 +43,14 @@ def _cache_dir() -> str:
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = _cache_dir()
 
+# OpenMP first: its parallel regions start far faster than TBB's, which matters with two
+# regions a step (measured on 2 cores, 5,000 spheres: 2-thread efficiency 95 % with OpenMP,
+# below 1 thread with TBB).  Falls back to TBB, then workqueue, where OpenMP is missing.
+if not os.environ.get("NUMBA_THREADING_LAYER") and not os.environ.get(
+    "NUMBA_THREADING_LAYER_PRIORITY"
+):
+    numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+
 _flags = dict(cache=True, nogil=True, error_model="numpy")
 kernel = numba.njit(**_flags)
 parallel_kernel = numba.njit(parallel=True, **_flags)
