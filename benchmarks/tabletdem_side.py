@@ -104,6 +104,11 @@ def make_sim(pos, radii, die_radius, threads, punch=None, vel=None, omega=None):
         # 'compress' squeezes these soft spheres (E = 5e7 Pa) by 20 % of the bed height: the
         # largest overlaps pass 30 % of the radius (LIGGGHTS has no such guard); allow 60 %.
         max_overlap_fraction=0.6,
+        # The workload fixes dt = 2e-6 s.  Near the end of the stroke TabletDEM's stability
+        # estimate (a Gershgorin-type upper bound summed over each particle's contacts)
+        # reaches omega dt ~ 1, the default limit; LIGGGHTS checks nothing.  Allow up to 1.6,
+        # the damped (e = 0.5) single-oscillator limit 2 (sqrt(1 + zeta^2) - zeta).
+        max_stability_number=1.6,
     )
 
 
