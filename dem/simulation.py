@@ -6,16 +6,14 @@ with the rest of the project is in ``docs/engine_api.md``.
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import warnings
 
 import numba
 import numpy as np
 
-from . import serialize
-from .contact_laws import H_ACTIVE, N_HIST, N_STATE, NORMAL_MODELS, ROLLING_MODELS
+from . import checkpoint
+from .contact_laws import N_HIST, NORMAL_MODELS, ROLLING_MODELS
 from .diagnostics import pair_stats, wall_stats
 from .forces import empty_block_load
 from .integrator import MODE_ADVANCE, MODE_FINISH, MODE_FORCES, STEPS
@@ -352,117 +350,20 @@ class Simulation:
         return 2.0 * self.contact_count() / self.n
 
     # ------------------------------------------------------------------ checkpoints
-    def _setup_dict(self) -> dict:
-        return {
-            "materials": [serialize.material_to_dict(m) for m in self.materials],
-            "walls": [serialize.wall_to_dict(w) for w in self.walls],
-            "pair_overrides": serialize.overrides_to_list(self.pair_overrides),
-            "time_step": self.dt,
-            "gravity": self.gravity.tolist(),
-            "normal_model": self.normal_model,
-            "rolling_model": self.rolling_model,
-            "skin": self.skin,
-            "threads": self.threads,
-            "max_overlap_fraction": self.max_overlap_fraction,
-            "check_interval": self.check_interval,
-            "max_stability_number": self.max_stability_number,
-        }
-
     def save_checkpoint(self, path, attrs: dict | None = None) -> None:
-        """Write the complete state, contact history and records included, to a netCDF file.
-
-        Written to a temporary name and renamed (atomic).  ``attrs`` are extra global
-        attributes (e.g. a config hash) returned by :func:`checkpoint_attrs`.
-        """
-        import xarray as xr
-
-        ci, cj, ch = self.nl.active_contacts()
-        ds = xr.Dataset(
-            {
-                "position": (("particle", "xyz"), self.positions, {"units": "m"}),
-                "velocity": (("particle", "xyz"), self.velocities, {"units": "m s-1"}),
-                "angular_velocity": (("particle", "xyz"), self.angular_velocities,
-                                     {"units": "rad s-1"}),  # fmt: skip
-                "force": (("particle", "xyz"), self.force, {"units": "N"}),
-                "torque": (("particle", "xyz"), self.torque, {"units": "N m"}),
-                "radius": (("particle",), self.radii, {"units": "m"}),
-                "species": (("particle",), self.species, {"units": "1"}),
-                "contact_i": (("contact",), ci.astype(np.int64), {"units": "1"}),
-                "contact_j": (("contact",), cj.astype(np.int64), {"units": "1"}),
-                "contact_history": (("contact", "history"), ch[:, :N_STATE], {"units": "1"}),
-                "wall_history": (("wall_contact", "history"), self.wall_hist[:, :N_STATE], {"units": "1"}),
-                "wall_origin": (("wall", "xyz"), self._packed.origin, {"units": "m"}),
-                "wall_velocity": (("wall", "xyz"), self._packed.velocity, {"units": "m s-1"}),
-                "wall_load": (("wall", "load"), self.wall_load, {"units": "1"}),
-            },
-            attrs={
-                "title": "TabletDEM checkpoint",
-                "time": self.time,
-                "step": self.step,
-                "stability_number": self.stability_number,
-                "setup": json.dumps(self._setup_dict()),
-                **(attrs or {}),
-            },
-        )
-        rec = {k: np.asarray(v) for k, v in self.records.items()}
-        records = xr.Dataset(
-            {k: (("record", *(f"{k}_{d}" for d in range(1, v.ndim))), v) for k, v in rec.items()}
-        )
-        tmp = f"{path}.tmp{os.getpid()}"
-        try:
-            ds.to_netcdf(tmp)
-            records.to_netcdf(tmp, mode="a", group="records")
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        """Write the complete state, contact history and records to a netCDF file (atomic);
+        ``attrs`` are extra global attributes (see :func:`checkpoint_attrs`)."""
+        checkpoint.save(self, path, attrs)
 
     @classmethod
     def load_checkpoint(cls, path) -> Simulation:
         """Rebuild a :class:`Simulation` from :meth:`save_checkpoint`; it resumes exactly."""
-        import xarray as xr
-
-        with xr.open_dataset(path) as f:
-            ds = f.load()
-        setup = json.loads(ds.attrs["setup"])
-        sim = cls.__new__(cls)
-        materials = [serialize.material_from_dict(m) for m in setup["materials"]]
-        walls = [serialize.wall_from_dict(w) for w in setup["walls"]]
-        Simulation.__init__(
-            sim, ds["position"].values, ds["radius"].values, ds["species"].values, materials,
-            walls=walls, pair_overrides=serialize.overrides_from_list(setup["pair_overrides"]),
-            time_step=setup["time_step"], gravity=setup["gravity"],
-            normal_model=setup["normal_model"], rolling_model=setup["rolling_model"],
-            skin=setup["skin"], threads=min(setup["threads"], numba.config.NUMBA_NUM_THREADS),
-            velocities=ds["velocity"].values, angular_velocities=ds["angular_velocity"].values,
-            max_overlap_fraction=setup["max_overlap_fraction"],
-            check_interval=setup["check_interval"],
-            max_stability_number=setup["max_stability_number"], check_time_step=False,
-            _restore=True,
-        )  # fmt: skip
-        sim.force[:] = ds["force"].values
-        sim.torque[:] = ds["torque"].values
-        sim.wall_hist[:, :N_STATE] = ds["wall_history"].values
-        sim.wall_flag[:] = (sim.wall_hist[:, H_ACTIVE] != 0.0).astype(np.uint8)
-        sim._packed.origin[:] = ds["wall_origin"].values
-        sim._packed.velocity[:] = ds["wall_velocity"].values
-        sim.wall_load[:] = ds["wall_load"].values
-        sim.nl.load_contacts(ds["contact_i"].values, ds["contact_j"].values,
-                             ds["contact_history"].values, sim.positions, sim.radii)  # fmt: skip
-        sim.time = float(ds.attrs["time"])
-        sim.step = int(ds.attrs["step"])
-        sim.stability_number = float(ds.attrs["stability_number"])
-        with xr.open_dataset(path, group="records") as g:
-            sim.records = {k: list(g[k].values) for k in g.data_vars}
-        return sim
+        return checkpoint.load(cls, path)
 
 
 def checkpoint_attrs(path) -> dict:
     """Global attributes of a checkpoint file (without loading the state)."""
-    import xarray as xr
-
-    with xr.open_dataset(path) as ds:
-        return dict(ds.attrs)
+    return checkpoint.attributes(path)
 
 
 __all__ = ["Simulation", "SimulationError", "Interaction", "Material", "checkpoint_attrs"]

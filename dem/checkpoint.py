@@ -1,0 +1,126 @@
+"""Checkpoints of a :class:`~dem.simulation.Simulation` as netCDF: the full state, contact
+history (the state columns of every active pair and wall contact) and the records.
+
+A checkpoint is written to a temporary name and renamed, so an interrupted write leaves any
+previous checkpoint intact; loading one and running on is bitwise equal to never stopping.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numba
+import numpy as np
+
+from . import serialize
+from .contact_laws import H_ACTIVE, N_STATE
+
+
+def setup_dict(sim) -> dict:
+    """Everything needed to rebuild ``sim`` besides its arrays (JSON-safe)."""
+    return {
+        "materials": [serialize.material_to_dict(m) for m in sim.materials],
+        "walls": [serialize.wall_to_dict(w) for w in sim.walls],
+        "pair_overrides": serialize.overrides_to_list(sim.pair_overrides),
+        "time_step": sim.dt,
+        "gravity": sim.gravity.tolist(),
+        "normal_model": sim.normal_model,
+        "rolling_model": sim.rolling_model,
+        "skin": sim.skin,
+        "threads": sim.threads,
+        "max_overlap_fraction": sim.max_overlap_fraction,
+        "check_interval": sim.check_interval,
+        "max_stability_number": sim.max_stability_number,
+    }
+
+
+def save(sim, path, attrs: dict | None = None) -> None:
+    """Write ``sim`` to ``path`` (atomic); ``attrs`` become extra global attributes."""
+    import xarray as xr
+
+    ci, cj, ch = sim.nl.active_contacts()
+    ds = xr.Dataset(
+        {
+            "position": (("particle", "xyz"), sim.positions, {"units": "m"}),
+            "velocity": (("particle", "xyz"), sim.velocities, {"units": "m s-1"}),
+            "angular_velocity": (("particle", "xyz"), sim.angular_velocities, {"units": "rad s-1"}),
+            "force": (("particle", "xyz"), sim.force, {"units": "N"}),
+            "torque": (("particle", "xyz"), sim.torque, {"units": "N m"}),
+            "radius": (("particle",), sim.radii, {"units": "m"}),
+            "species": (("particle",), sim.species, {"units": "1"}),
+            "contact_i": (("contact",), ci.astype(np.int64), {"units": "1"}),
+            "contact_j": (("contact",), cj.astype(np.int64), {"units": "1"}),
+            "contact_history": (("contact", "history"), ch[:, :N_STATE], {"units": "1"}),
+            "wall_history": (("wall_contact", "history"), sim.wall_hist[:, :N_STATE], {"units": "1"}),
+            "wall_origin": (("wall", "xyz"), sim._packed.origin, {"units": "m"}),
+            "wall_velocity": (("wall", "xyz"), sim._packed.velocity, {"units": "m s-1"}),
+            "wall_load": (("wall", "load"), sim.wall_load, {"units": "1"}),
+        },
+        attrs={
+            "title": "TabletDEM checkpoint",
+            "time": sim.time,
+            "step": sim.step,
+            "stability_number": sim.stability_number,
+            "setup": json.dumps(setup_dict(sim)),
+            **(attrs or {}),
+        },
+    )
+    rec = {k: np.asarray(v) for k, v in sim.records.items()}
+    records = xr.Dataset(
+        {k: (("record", *(f"{k}_{d}" for d in range(1, v.ndim))), v) for k, v in rec.items()}
+    )
+    tmp = f"{path}.tmp{os.getpid()}"
+    try:
+        ds.to_netcdf(tmp)
+        records.to_netcdf(tmp, mode="a", group="records")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def load(cls, path):
+    """Rebuild a simulation of class ``cls`` from :func:`save`."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as f:
+        ds = f.load()
+    setup = json.loads(ds.attrs["setup"])
+    materials = [serialize.material_from_dict(m) for m in setup["materials"]]
+    walls = [serialize.wall_from_dict(w) for w in setup["walls"]]
+    sim = cls(
+        ds["position"].values, ds["radius"].values, ds["species"].values, materials,
+        walls=walls, pair_overrides=serialize.overrides_from_list(setup["pair_overrides"]),
+        time_step=setup["time_step"], gravity=setup["gravity"],
+        normal_model=setup["normal_model"], rolling_model=setup["rolling_model"],
+        skin=setup["skin"], threads=min(setup["threads"], numba.config.NUMBA_NUM_THREADS),
+        velocities=ds["velocity"].values, angular_velocities=ds["angular_velocity"].values,
+        max_overlap_fraction=setup["max_overlap_fraction"],
+        check_interval=setup["check_interval"],
+        max_stability_number=setup["max_stability_number"], check_time_step=False,
+        _restore=True,
+    )  # fmt: skip
+    sim.force[:] = ds["force"].values
+    sim.torque[:] = ds["torque"].values
+    sim.wall_hist[:, :N_STATE] = ds["wall_history"].values
+    sim.wall_flag[:] = (sim.wall_hist[:, H_ACTIVE] != 0.0).astype(np.uint8)
+    sim._packed.origin[:] = ds["wall_origin"].values
+    sim._packed.velocity[:] = ds["wall_velocity"].values
+    sim.wall_load[:] = ds["wall_load"].values
+    sim.nl.load_contacts(ds["contact_i"].values, ds["contact_j"].values,
+                         ds["contact_history"].values, sim.positions, sim.radii)  # fmt: skip
+    sim.time = float(ds.attrs["time"])
+    sim.step = int(ds.attrs["step"])
+    sim.stability_number = float(ds.attrs["stability_number"])
+    with xr.open_dataset(path, group="records") as g:
+        sim.records = {k: list(g[k].values) for k in g.data_vars}
+    return sim
+
+
+def attributes(path) -> dict:
+    """Global attributes of a checkpoint file (without loading the state)."""
+    import xarray as xr
+
+    with xr.open_dataset(path) as ds:
+        return dict(ds.attrs)
