@@ -158,24 +158,27 @@ class Simulation:
     def critical_time_steps(self) -> dict:
         """Estimates [s]: Rayleigh, Hertz contact time at the expected impact speed, and the
         linear stability limit of the stiffest current contact (``inf`` without contacts)."""
-        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed())
+        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed(),
+                        eepa=self.normal_model == "eepa")  # fmt: skip
         w2 = self._stats()[2]
         est["stiffest_contact"] = 2.0 / math.sqrt(w2) if w2 > 0 else math.inf
         return est
 
     def _check_time_step(self) -> None:
-        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed())
+        est = estimates(self.radii, self.species, self.materials, self.table, self._impact_speed(),
+                        eepa=self.normal_model == "eepa")  # fmt: skip
         dt = self.dt
         if dt > est["rayleigh"]:
             raise SimulationError(
                 f"time_step {dt:.3e} s exceeds the Rayleigh time {est['rayleigh']:.3e} s; "
                 f"use at most {0.2 * est['rayleigh']:.3e} s (20 % of it)"
             )
-        if dt > est["hertz"] / 5.0:
-            raise SimulationError(
-                f"time_step {dt:.3e} s resolves a Hertz impact ({est['hertz']:.3e} s) with fewer "
-                f"than 5 steps; use at most {est['hertz'] / 10:.3e} s"
-            )
+        for key, what in (("hertz", "a Hertz impact"), ("eepa_unloading", "EEPA unloading (k2)")):
+            if key in est and dt > est[key] / 5.0:
+                raise SimulationError(
+                    f"time_step {dt:.3e} s resolves {what} ({est[key]:.3e} s) with fewer than "
+                    f"5 steps; use at most {est[key] / 10:.3e} s"
+                )
         if dt > 0.4 * est["rayleigh"]:
             warnings.warn(
                 f"time_step is {dt / est['rayleigh']:.0%} of the Rayleigh time (10-40 % advised)",

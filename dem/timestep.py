@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from .materials import P_EFF_YOUNG, P_PLASTICITY
+
 
 def rayleigh_time_step(radius: float, density: float, shear_modulus: float, poisson: float) -> float:
     """Rayleigh time dt_R = pi R sqrt(rho / G) / (0.1631 nu + 0.8766) [s]."""
@@ -30,16 +32,20 @@ def linear_stability_limit(omega: float, zeta: float = 0.0) -> float:
     return 2.0 / omega * (math.sqrt(1.0 + zeta * zeta) - zeta)
 
 
-def estimates(radii, species, materials, pair_table, v0: float) -> dict:
+def estimates(radii, species, materials, pair_table, v0: float, eepa: bool = False) -> dict:
     """Time-step estimates of a particle set [s].
 
     ``rayleigh``: smallest Rayleigh time over species and their smallest radius;
     ``hertz``: smallest Hertz contact time of a head-on impact at ``v0`` [m s-1] between the
-    two smallest particles of each species pair.
+    two smallest particles of each species pair;
+    ``eepa_unloading`` (with ``eepa``): the same contact times scaled by sqrt(1 - lambda_p),
+    since EEPA unloads on the stiffer k2 = k1 / (1 - lambda_p) (physics §6.1).
     """
     radii = np.asarray(radii)
     species = np.asarray(species)
     out = {"rayleigh": math.inf, "hertz": math.inf}
+    if eepa:
+        out["eepa_unloading"] = math.inf
     rmin = {}
     for s, mat in enumerate(materials):
         sel = radii[species == s]
@@ -53,7 +59,10 @@ def estimates(radii, species, materials, pair_table, v0: float) -> dict:
             ra, rb = rmin[a], rmin[b]
             ma = materials[a].density * 4.0 / 3.0 * math.pi * ra**3
             mb = materials[b].density * 4.0 / 3.0 * math.pi * rb**3
-            e_eff = pair_table[a, b, 0]
-            out["hertz"] = min(out["hertz"], hertz_contact_time(
-                ma * mb / (ma + mb), ra * rb / (ra + rb), e_eff, max(v0, 1e-6)))
+            e_eff = pair_table[a, b, P_EFF_YOUNG]
+            t_c = hertz_contact_time(ma * mb / (ma + mb), ra * rb / (ra + rb), e_eff, max(v0, 1e-6))
+            out["hertz"] = min(out["hertz"], t_c)
+            if eepa:
+                scaled = t_c * math.sqrt(1.0 - pair_table[a, b, P_PLASTICITY])
+                out["eepa_unloading"] = min(out["eepa_unloading"], scaled)
     return out

@@ -214,3 +214,34 @@ def test_excessive_wall_overlap_names_the_particle():
     msg = str(err.value)
     assert re.search(r"particle 1\b", msg), msg
     assert _number(r"overlaps by ([0-9.]+)\s*%", msg) == pytest.approx(50.0, abs=0.5)
+
+
+# ------------------------------------------------------------------ (e) EEPA unloading at set-up
+def _hertz_time(v0):
+    """Closed-form Hertz contact time of two equal spheres (physics §4.1), independent of dem."""
+    m = RHO * 4.0 / 3.0 * math.pi * R**3
+    e_eff = 1.0 / (2 * (1 - NU**2) / E)
+    return 2.868 * ((m / 2) ** 2 / ((R / 2) * e_eff**2 * v0)) ** 0.2
+
+
+@pytest.mark.parametrize("lam, refused", [(0.0, False), (0.9, True)])
+def test_eepa_unloading_stiffness_checked_at_set_up(lam, refused):
+    """EEPA unloads on k2 = k1 / (1 - lambda_p): with lambda_p = 0.9 its contact is sqrt(10)
+    ~ 3.2x faster than a Hertz impact, so a step of t_c / 6 (fine for Hertz: >= 5 steps) leaves
+    t_c sqrt(0.1) / (t_c / 6) ~ 1.9 steps for unloading and must be refused before running."""
+    v = 2.0  # [m s-1] each, head-on: impact speed 2 v
+    dt = _hertz_time(2 * v) / 6.0
+    mat = _material(restitution=0.5, static_friction=0.3, plasticity_ratio=lam)
+    pos = [[0.0, 0.0, 0.0], [2.5 * R, 0.0, 0.0]]
+    vel = [[v, 0.0, 0.0], [-v, 0.0, 0.0]]
+    t_r = math.pi * R * math.sqrt(RHO / mat.shear_modulus) / (0.1631 * NU + 0.8766)
+    assert dt < 0.4 * t_r  # the Rayleigh rule alone accepts this step
+    kw = dict(time_step=dt, gravity=(0.0, 0.0, 0.0), normal_model="eepa", velocities=vel)
+    if refused:
+        with pytest.raises(SimulationError, match="EEPA unloading") as err:
+            Simulation(pos, [R, R], [0, 0], [mat], **kw)
+        suggested = _number(r"use at most ([0-9.eE+-]+) s", str(err.value))
+        assert suggested < dt
+        Simulation(pos, [R, R], [0, 0], [mat], **{**kw, "time_step": suggested})
+    else:
+        Simulation(pos, [R, R], [0, 0], [mat], **kw)
