@@ -176,6 +176,10 @@ class Bonds:
     def gather_arrays(self) -> tuple:
         return (self.p_start, self.p_bond, self.p_side, self.out)
 
+    def kernel_arrays(self) -> tuple:
+        """The ``bonds`` tuple of ``dem.integrator.compute_forces``."""
+        return (*self.state_arrays(), self.out, self.p_start, self.p_bond, self.p_side)
+
 
 def make_bonds(i, j, radius, normal_stiffness, shear_stiffness, sigma_c, tau_c,
                radius_multiplier=1.0, damping_ratio=0.0, n_particles=None) -> Bonds:  # fmt: skip

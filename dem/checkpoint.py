@@ -56,6 +56,7 @@ def save(sim, path, attrs: dict | None = None) -> None:
             "wall_origin": (("wall", "xyz"), sim._packed.origin, {"units": "m"}),
             "wall_velocity": (("wall", "xyz"), sim._packed.velocity, {"units": "m s-1"}),
             "wall_load": (("wall", "load"), sim.wall_load, {"units": "1"}),
+            **_bond_variables(sim.bonds),
         },
         attrs={
             "title": "TabletDEM checkpoint",
@@ -99,7 +100,7 @@ def load(cls, path):
         max_overlap_fraction=setup["max_overlap_fraction"],
         check_interval=setup["check_interval"],
         max_stability_number=setup["max_stability_number"], check_time_step=False,
-        _restore=True,
+        bonds=_bonds_from(ds, len(ds["radius"])), _restore=True,
     )  # fmt: skip
     sim.force[:] = ds["force"].values
     sim.torque[:] = ds["torque"].values
@@ -116,6 +117,36 @@ def load(cls, path):
     with xr.open_dataset(path, group="records") as g:
         sim.records = {k: list(g[k].values) for k in g.data_vars}
     return sim
+
+
+_BOND_STATE = ("fn", "fs", "mt", "mb", "intact", "break_step", "break_mode", "break_pos")
+
+
+def _bond_variables(bonds) -> dict:
+    out = {
+        "bond_i": (("bond",), bonds.i, {"units": "1"}),
+        "bond_j": (("bond",), bonds.j, {"units": "1"}),
+        "bond_table": (("bond", "bond_param"), bonds.table, {"units": "1"}),
+    }
+    for name in _BOND_STATE:
+        v = getattr(bonds, name)
+        dims = ("bond",) if v.ndim == 1 else ("bond", "xyz")
+        out[f"bond_{name}"] = (dims, v, {"units": "1"})
+    return out
+
+
+def _bonds_from(ds, n: int):
+    from .bonds import Bonds, make_bonds
+
+    if "bond_i" not in ds:  # written before bonds existed: none
+        return None
+    i, j = ds["bond_i"].values.astype(np.int64), ds["bond_j"].values.astype(np.int64)
+    # the gather index from make_bonds (parameter values are placeholders, replaced below)
+    index = make_bonds(i, j, np.ones(n), 1.0, 1.0, 1.0, 1.0, n_particles=n)
+    state = {name: ds[f"bond_{name}"].values.astype(getattr(index, name).dtype).copy()
+             for name in _BOND_STATE}  # fmt: skip
+    return Bonds(index.i, index.j, ds["bond_table"].values.copy(), index.p_start, index.p_bond,
+                 index.p_side, out=np.zeros_like(index.out), **state)  # fmt: skip
 
 
 def attributes(path) -> dict:

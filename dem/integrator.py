@@ -9,6 +9,7 @@ One step (spheres, world-frame angular velocity):
 
 from numba import literally, prange
 
+from .bonds import bond_forces, gather_bond_forces
 from .contact_laws import (
     NORMAL_EEPA,
     NORMAL_HERTZ,
@@ -93,17 +94,27 @@ def compute_forces(
     row_start, pair_j, jt_start, jt_pair, hist,
     table, normal_model, rolling_model, dt, gravity,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
-    kick_dt, drift, reference, half_skin2,
+    kick_dt, drift, reference, half_skin2, bonds, step, bond_dt,
 ):  # fmt: skip
     """All forces and torques at the current positions and the wall loads, then the second
     half kick with ``kick_dt`` [s] (0: forces only) and, with ``drift``, the first half kick
     and drift of the next step.  Returns the number of particles past skin/2 (0 without drift).
+    ``bonds``: the arrays of ``dem.bonds.Bonds.kernel_arrays``; their forces act alongside the
+    contact law (EDEM's overlay); ``step`` [1] is recorded on bonds that break; ``bond_dt``
+    [s] is the step of the bonds' incremental update (0 in a set-up force evaluation, so new
+    bonds stay stress-free).
     """
     literally(normal_model)
     literally(rolling_model)
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
                 row_start, pair_j, hist, table, normal_model, rolling_model, dt,
                 force, torque)  # fmt: skip
+    (bond_i, bond_j, btable, fn, fs, mt, mb, intact, break_step, break_mode, break_pos, bout,
+     p_start, p_bond, p_side) = bonds  # fmt: skip
+    if bond_i.shape[0] > 0:
+        bond_forces(pos, vel, omega, radius, mass, inertia, bond_i, bond_j, btable, fn, fs, mt, mb,
+                    intact, break_step, break_mode, break_pos, bond_dt, step, bout)  # fmt: skip
+        gather_bond_forces(p_start, p_bond, p_side, bout, force, torque)
     exceed = particle_forces(pos, vel, omega, radius, mass, inertia, species,
                     jt_start, jt_pair, hist, force, torque,
                     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
@@ -118,14 +129,14 @@ MODE_ADVANCE, MODE_FINISH, MODE_FORCES = 0, 1, 2
 
 @kernel
 def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table, normal_model,
-           rolling_model, gravity, walls):  # fmt: skip
+           rolling_model, gravity, walls, bonds, step0):  # fmt: skip
     """The step loop, compiled once per (normal, rolling) model pair (``literally``).
 
     ``MODE_ADVANCE``: run up to ``n_steps`` steps; when a particle has moved more than skin/2
     return right after the drift of that step (positions and walls moved, forces pending) so
     the caller can rebuild the neighbour list and finish it with ``MODE_FINISH`` (forces and
     second half kick).  ``MODE_FORCES``: forces at the current state only.  Returns (steps
-    completed, time [s], rebuild needed).
+    completed, time [s], rebuild needed).  ``step0``: steps completed before this call.
     """
     literally(normal_model)
     literally(rolling_model)
@@ -135,11 +146,13 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
      wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load) = walls  # fmt: skip
     if mode != MODE_ADVANCE:
         kick_dt = 0.0 if mode == MODE_FORCES else 0.5 * dt
+        step_now = step0 if mode == MODE_FORCES else step0 + 1
         compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
                        row_start, pair_j, jt_start, jt_pair, hist,
                        table, normal_model, rolling_model, dt, gravity,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load, kick_dt, False, reference, half_skin2)  # fmt: skip
+                       block_load, wall_load, kick_dt, False, reference, half_skin2, bonds,
+                       step_now, 2.0 * kick_dt)  # fmt: skip
         if mode == MODE_FORCES:
             return 0, t, False
         return 1, t, False
@@ -160,50 +173,56 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
                                 table, normal_model, rolling_model, dt, gravity,
                                 wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
                                 wall_flag, block_load, wall_load, 0.5 * dt, drift,
-                                reference, half_skin2)  # fmt: skip
+                                reference, half_skin2, bonds, step0 + s + 1, dt)  # fmt: skip
     return n_steps, t, False
 
 
 # One cached entry point per (normal, rolling) model pair, so that a run compiles only the
 # pair it uses, with the models as compile-time constants inside the loop (a run-time branch
 # on them costs the Hertz path about 4x: the EEPA branch's calls block LLVM's optimisation).
-# Arguments as in :func:`_steps` without the two models.
+# Arguments as in :func:`_steps` without the two models (s0 = step0).
 
 
 @kernel
-def steps_hertz_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_hertz_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ, ROLLING_NONE,
-                  gravity, walls)  # fmt: skip
+                  gravity, walls, bonds, s0)  # fmt: skip
 
 
 @kernel
-def steps_hertz_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_hertz_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
-                  ROLLING_CONSTANT_TORQUE, gravity, walls)  # fmt: skip
+                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, s0)  # fmt: skip
 
 
 @kernel
-def steps_hertz_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_hertz_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
-                  ROLLING_ELASTIC_PLASTIC, gravity, walls)  # fmt: skip
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, s0)  # fmt: skip
 
 
 @kernel
-def steps_eepa_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_eepa_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA, ROLLING_NONE,
-                  gravity, walls)  # fmt: skip
+                  gravity, walls, bonds, s0)  # fmt: skip
 
 
 @kernel
-def steps_eepa_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_eepa_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
-                  ROLLING_CONSTANT_TORQUE, gravity, walls)  # fmt: skip
+                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, s0)  # fmt: skip
 
 
 @kernel
-def steps_eepa_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls):
+def steps_eepa_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
+    bonds, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
-                  ROLLING_ELASTIC_PLASTIC, gravity, walls)  # fmt: skip
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, s0)  # fmt: skip
 
 
 STEPS = {

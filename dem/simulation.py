@@ -13,6 +13,7 @@ import numba
 import numpy as np
 
 from . import checkpoint
+from .bonds import bond_critical_time_step, make_bonds
 from .contact_laws import N_HIST, NORMAL_MODELS, ROLLING_MODELS
 from .diagnostics import pair_stats, wall_stats
 from .forces import empty_block_load
@@ -69,6 +70,7 @@ class Simulation:
         check_interval: int = 50,
         max_stability_number: float = 1.0,
         check_time_step: bool = True,
+        bonds=None,
         _restore: bool = False,
     ):
         self.positions = np.array(positions, dtype=float, order="C").reshape(-1, 3)
@@ -122,6 +124,12 @@ class Simulation:
         self.wall_flag = np.zeros(max(n * nw, 1), np.uint8)
         self.block_load = empty_block_load(n, nw)
         self.wall_load = np.zeros((nw, 6))
+        if bonds is None:
+            bonds = make_bonds(np.zeros(0, np.int64), np.zeros(0, np.int64), self.radii,
+                               0.0, 0.0, 0.0, 0.0)  # fmt: skip
+        if bonds.n_particles != n:
+            raise ValueError(f"bonds were made for {bonds.n_particles} particles, not {n}")
+        self.bonds = bonds
         self.skin = float(skin) if skin is not None else 0.5 * float(self.radii.max())
         self.nl = NeighbourList(n, self.skin, float(self.radii.max()))
         self.time = 0.0
@@ -179,6 +187,14 @@ class Simulation:
                     f"time_step {dt:.3e} s resolves {what} ({est[key]:.3e} s) with fewer than "
                     f"5 steps; use at most {est[key] / 10:.3e} s"
                 )
+        if self.bonds.n_bonds:
+            crit = bond_critical_time_step(self.radii, self.masses, self.inertia, self.bonds)
+            if dt > crit["critical"]:
+                raise SimulationError(
+                    f"time_step {dt:.3e} s exceeds the bond springs' critical step "
+                    f"{crit['critical']:.3e} s (sqrt(m / sum k), physics §2.4); use at most "
+                    f"{0.3 * crit['critical']:.3e} s"
+                )
         if dt > 0.4 * est["rayleigh"]:
             warnings.warn(
                 f"time_step is {dt / est['rayleigh']:.0%} of the Rayleigh time (10-40 % advised)",
@@ -200,7 +216,8 @@ class Simulation:
         particles, pairs, walls = self._kernel_args()
         kernel = STEPS[NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model]]
         return kernel(mode, m, self.time, self.dt, (0.5 * self.skin) ** 2, self.nl.reference,
-                      particles, pairs, self.table, self.gravity, walls)  # fmt: skip
+                      particles, pairs, self.table, self.gravity, walls,
+                      self.bonds.kernel_arrays(), self.step)  # fmt: skip
 
     def _compute_forces(self) -> None:
         self._steps(MODE_FORCES, 0)
@@ -296,6 +313,7 @@ class Simulation:
             "kinetic_energy": self.kinetic_energy(),
             "n_contacts": nc,
             "coordination_number": 2.0 * nc / self.n,
+            "intact_bonds": int(self.bonds.intact.sum()),
             "wall_force": self.wall_load[:, :3].copy(),
             "wall_torque": self.wall_load[:, 3:].copy(),
             "wall_position": self._packed.origin.copy(),
@@ -338,6 +356,15 @@ class Simulation:
         new.origin[:] = old.origin
         new.velocity[:] = old.velocity
         self._packed = new
+
+    def bond_breaks(self) -> dict:
+        """Broken bonds: ``i, j``, ``step``, ``time`` [s], ``mode`` (1 tension, 2 shear) and the
+        bond centre ``position (k, 3)`` [m] at breakage, in bond order."""
+        b = self.bonds
+        k = np.flatnonzero(b.intact == 0)
+        return {"bond": k, "i": b.i[k], "j": b.j[k], "step": b.break_step[k],
+                "time": b.break_step[k] * self.dt, "mode": b.break_mode[k],
+                "position": b.break_pos[k]}  # fmt: skip
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy [J]."""
