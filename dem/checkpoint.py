@@ -47,6 +47,7 @@ def save(sim, path, attrs: dict | None = None) -> None:
             "angular_velocity": (("particle", "xyz"), sim.angular_velocities, {"units": "rad s-1"}),
             "force": (("particle", "xyz"), sim.force, {"units": "N"}),
             "torque": (("particle", "xyz"), sim.torque, {"units": "N m"}),
+            "external_force": (("particle", "xyz"), sim.external_force, {"units": "N"}),
             "radius": (("particle",), sim.radii, {"units": "m"}),
             "species": (("particle",), sim.species, {"units": "1"}),
             "contact_i": (("contact",), ci.astype(np.int64), {"units": "1"}),
@@ -104,6 +105,8 @@ def load(cls, path):
     )  # fmt: skip
     sim.force[:] = ds["force"].values
     sim.torque[:] = ds["torque"].values
+    if "external_force" in ds:
+        sim.external_force[:] = ds["external_force"].values
     sim.wall_hist[:, :N_STATE] = ds["wall_history"].values
     sim.wall_flag[:] = (sim.wall_hist[:, H_ACTIVE] != 0.0).astype(np.uint8)
     sim._packed.origin[:] = ds["wall_origin"].values

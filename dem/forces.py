@@ -106,11 +106,13 @@ def particle_forces(
     pos, vel, omega, radius, mass, inertia, species,
     jt_start, jt_pair, hist, force, torque,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-    normal_model, rolling_model, dt, gravity, block_load, kick_dt, drift, reference, half_skin2,
+    normal_model, rolling_model, dt, gravity, external, block_load, kick_dt, drift, reference,
+    half_skin2,
 ):  # fmt: skip
     """Complete the force on every particle and the load on every wall.
 
-    Adds the j-side pair contributions, wall contacts and gravity to ``force, torque``, then
+    Adds the j-side pair contributions, wall contacts, gravity and the applied forces
+    ``external (n, 3)`` [N] to ``force, torque``, then
     applies the second half kick ``v += kick_dt F/m``, ``w += kick_dt T/I`` (``kick_dt`` =
     dt/2 in a step, 0 for a force evaluation alone).  With ``drift`` it goes on with the
     first half kick and the drift of the next step (the same operations in the same order as
@@ -188,9 +190,9 @@ def particle_forces(
                 block_load[blk, w, 4] -= pz * gx - px * gz + my
                 block_load[blk, w, 5] -= px * gy - py * gx + mz
             m_p = mass[p]
-            fx += m_p * gravity[0]
-            fy += m_p * gravity[1]
-            fz += m_p * gravity[2]
+            fx += m_p * gravity[0] + external[p, 0]
+            fy += m_p * gravity[1] + external[p, 1]
+            fz += m_p * gravity[2] + external[p, 2]
             force[p, 0] = fx
             force[p, 1] = fy
             force[p, 2] = fz

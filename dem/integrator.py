@@ -92,7 +92,7 @@ def reduce_loads(block_load, wall_load):
 def compute_forces(
     pos, vel, omega, force, torque, radius, mass, inertia, species,
     row_start, pair_j, jt_start, jt_pair, hist,
-    table, normal_model, rolling_model, dt, gravity,
+    table, normal_model, rolling_model, dt, gravity, external,
     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag, block_load, wall_load,
     kick_dt, drift, reference, half_skin2, bonds, step, bond_dt,
 ):  # fmt: skip
@@ -118,7 +118,7 @@ def compute_forces(
     exceed = particle_forces(pos, vel, omega, radius, mass, inertia, species,
                     jt_start, jt_pair, hist, force, torque,
                     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                    normal_model, rolling_model, dt, gravity, block_load, kick_dt, drift,
+                    normal_model, rolling_model, dt, gravity, external, block_load, kick_dt, drift,
                     reference, half_skin2)  # fmt: skip
     reduce_loads(block_load, wall_load)
     return exceed
@@ -140,7 +140,7 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
     """
     literally(normal_model)
     literally(rolling_model)
-    pos, vel, omega, force, torque, radius, mass, inertia, species = particles
+    pos, vel, omega, force, torque, radius, mass, inertia, species, external = particles
     row_start, pair_j, jt_start, jt_pair, hist = pairs
     (wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
      wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load) = walls  # fmt: skip
@@ -149,7 +149,7 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
         step_now = step0 if mode == MODE_FORCES else step0 + 1
         compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
                        row_start, pair_j, jt_start, jt_pair, hist,
-                       table, normal_model, rolling_model, dt, gravity,
+                       table, normal_model, rolling_model, dt, gravity, external,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
                        block_load, wall_load, kick_dt, False, reference, half_skin2, bonds,
                        step_now, 2.0 * kick_dt)  # fmt: skip
@@ -170,7 +170,7 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
         drift = s < n_steps - 1
         exceed = compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
                                 row_start, pair_j, jt_start, jt_pair, hist,
-                                table, normal_model, rolling_model, dt, gravity,
+                                table, normal_model, rolling_model, dt, gravity, external,
                                 wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
                                 wall_flag, block_load, wall_load, 0.5 * dt, drift,
                                 reference, half_skin2, bonds, step0 + s + 1, dt)  # fmt: skip

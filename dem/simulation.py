@@ -116,6 +116,7 @@ class Simulation:
         self.inertia = 0.4 * self.masses * self.radii**2
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
+        self.external_force = np.zeros((n, 3))  # applied force on each particle [N], settable
         self.table = pair_table(self.materials, self.pair_overrides)
         self.wall_table = wall_table(self.materials, self.walls)
         self._packed = pack_walls(self.walls)
@@ -205,7 +206,8 @@ class Simulation:
     def _kernel_args(self):
         p, nl = self._packed, self.nl
         particles = (self.positions, self.velocities, self.angular_velocities, self.force,
-                     self.torque, self.radii, self.masses, self.inertia, self.species)  # fmt: skip
+                     self.torque, self.radii, self.masses, self.inertia, self.species,
+                     self.external_force)  # fmt: skip
         pairs = (nl.row_start, nl.pair_j, nl.jt_start, nl.jt_pair, nl.hist)
         walls = (p.kind, p.origin, p.geom, p.velocity, p.motion_kind, p.motion_table, p.servo,
                  self.wall_table, self.wall_hist, self.wall_flag, self.block_load,

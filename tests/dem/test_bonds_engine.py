@@ -140,3 +140,46 @@ def test_bonds_elsewhere_leave_other_particles_bitwise_unchanged():
     np.testing.assert_array_equal(bonded.positions[:2], plain.positions[:2])
     np.testing.assert_array_equal(bonded.velocities[:2], plain.velocities[:2])
     assert not np.array_equal(bonded.positions[2:], plain.positions[2:])  # the bond did act
+
+
+def test_bonded_chain_cantilever_deflects_as_euler_bernoulli():
+    """A straight chain of 11 bonded spheres, the first two clamped (10^12 times heavier), a tip
+    load P across the chain.  Bond k carries the moment M_k = P d_k (d_k: distance from the bond
+    point to the load) and rotates by M_k / k_b, k_b = S_n pi R_B^4 / 4; its shear spring
+    S_t pi R_B^2 adds P / k_s.  Tip deflection of the discrete chain:
+    delta = P (sum_k d_k^2 / k_b + (N - 2) / k_s).  Euler-Bernoulli for the same beam:
+    P L^3 / (3 EI) with EI = k_b s (s: sphere spacing) and L = (N - 2) s."""
+    n, s = 11, 2.02 * R  # a small gap: no contact forces join in when the chain bends
+    sn, st = 1e12, 1e13  # [N m-3]; shear 10x stiffer so the shear term stays ~1e-4 of bending
+    light = material()
+    clamp = Material("clamp", RHO * 1e12, light.shear_modulus, light.poisson_ratio, light.interaction)
+    pos = np.zeros((n, 3))
+    pos[:, 0] = s * np.arange(n)
+    species = [1, 1] + [0] * (n - 2)
+    bonds = make_bonds(np.arange(n - 1), np.arange(1, n), [R] * n, sn, st, 1e12, 1e12)
+    sim = Simulation(pos, [R] * n, species, [light, clamp], time_step=1e-8, gravity=(0, 0, 0),
+                     bonds=bonds)  # fmt: skip
+    load = 2e-6  # [N]
+    sim.external_force[n - 1, 1] = -load
+    k_b = sn * math.pi * R**4 / 4
+    k_s = st * math.pi * R**2
+    d = s * (n - 1) - s * (np.arange(1, n - 1) + 0.5)  # bond k joins spheres k, k+1 (k >= 1)
+    discrete = load * ((d**2).sum() / k_b + (n - 2) / k_s)
+    length = (n - 2) * s
+    euler_bernoulli = load * length**3 / (3 * k_b * s)
+    # Undamped, the suddenly loaded chain oscillates about its static shape; the time average
+    # over many periods of the first bending mode (2 pi / (3.52 sqrt(EI / (mu L^4))), mu = m / s)
+    # is the static deflection to within ~1 / (2 pi x periods) of the amplitude.
+    mu = MASS / s
+    period = 2 * math.pi / (3.52 * math.sqrt(k_b * s / (mu * length**4)))
+    chunk = 50
+    samples = []
+    for _ in range(int(20 * period / sim.dt) // chunk):
+        sim.run(chunk)
+        samples.append(-(sim.positions[n - 1, 1] - pos[n - 1, 1]))
+    samples = np.array(samples)
+    assert samples.max() > 1.5 * discrete  # it did oscillate (the peak of a step response is ~2x)
+    tip = samples.mean()
+    assert tip == pytest.approx(discrete, rel=0.02)
+    assert tip == pytest.approx(euler_bernoulli, rel=0.05)
+    assert discrete / length < 1e-2  # small deflection, as both formulas assume
