@@ -199,22 +199,19 @@ def particle_forces(
             torque[p, 0] = tx
             torque[p, 1] = ty
             torque[p, 2] = tz
-            # second half kick of velocity Verlet, fused here to save a pass over the particles
+            # second half kick of velocity Verlet (fused here to save a pass over the
+            # particles) and, with drift, the first half kick of the next step: the same
+            # operation twice, in the order separate passes would apply it
             im = kick_dt / m_p
             ii = kick_dt / inertia[p]
-            vel[p, 0] += im * fx
-            vel[p, 1] += im * fy
-            vel[p, 2] += im * fz
-            omega[p, 0] += ii * tx
-            omega[p, 1] += ii * ty
-            omega[p, 2] += ii * tz
-            if drift:  # first half kick and drift of the next step
+            for _ in range(2 if drift else 1):
                 vel[p, 0] += im * fx
                 vel[p, 1] += im * fy
                 vel[p, 2] += im * fz
                 omega[p, 0] += ii * tx
                 omega[p, 1] += ii * ty
                 omega[p, 2] += ii * tz
+            if drift:  # drift of the next step
                 pos[p, 0] += dt * vel[p, 0]
                 pos[p, 1] += dt * vel[p, 1]
                 pos[p, 2] += dt * vel[p, 2]

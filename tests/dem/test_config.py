@@ -63,7 +63,7 @@ def test_settle_example_loads():
 
 def test_compaction_example_loads():
     cfg = load_config(COMPACTION)
-    assert 1400 <= cfg.n_particles <= 1600
+    assert cfg.n_particles == 1500  # the 'count' of the example's lattice block, exactly
     assert cfg.normal_model == "eepa" and cfg.rolling_model == "constant_torque"
     assert 0.09e-3 <= cfg.radii.min() < cfg.radii.max() <= 0.11e-3  # slightly polydisperse
     assert cfg.time_step == pytest.approx(0.1 * cfg.rayleigh_time_step)
