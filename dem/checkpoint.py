@@ -32,6 +32,8 @@ def setup_dict(sim) -> dict:
         "max_overlap_fraction": sim.max_overlap_fraction,
         "check_interval": sim.check_interval,
         "max_stability_number": sim.max_stability_number,
+        "body_shapes": [{"offsets": sh.offsets.tolist(), "radii": sh.radii.tolist()}
+                        for sh in sim.bodies.shapes],
     }
 
 
@@ -58,6 +60,7 @@ def save(sim, path, attrs: dict | None = None) -> None:
             "wall_velocity": (("wall", "xyz"), sim._packed.velocity, {"units": "m s-1"}),
             "wall_load": (("wall", "load"), sim.wall_load, {"units": "1"}),
             **_bond_variables(sim.bonds),
+            **_body_variables(sim.bodies),
         },
         attrs={
             "title": "TabletDEM checkpoint",
@@ -101,7 +104,7 @@ def load(cls, path):
         max_overlap_fraction=setup["max_overlap_fraction"],
         check_interval=setup["check_interval"],
         max_stability_number=setup["max_stability_number"], check_time_step=False,
-        bonds=_bonds_from(ds, len(ds["radius"])), _restore=True,
+        bonds=_bonds_from(ds, len(ds["radius"])), bodies=_bodies_from(ds, setup), _restore=True,
     )  # fmt: skip
     sim.force[:] = ds["force"].values
     sim.torque[:] = ds["torque"].values
@@ -150,6 +153,37 @@ def _bonds_from(ds, n: int):
              for name in _BOND_STATE}  # fmt: skip
     return Bonds(index.i, index.j, ds["bond_table"].values.copy(), index.p_start, index.p_bond,
                  index.p_side, out=np.zeros_like(index.out), **state)  # fmt: skip
+
+
+_BODY_FIELDS = {  # RigidBodies field: (units, per member)
+    "shape_index": ("1", False), "species": ("1", False), "centre": ("m", False),
+    "velocity": ("m s-1", False), "quaternion": ("1", False),
+    "angular_momentum": ("kg m2 s-1", False), "mass": ("kg", False), "moments": ("kg m2", False),
+    "force": ("N", False), "torque": ("N m", False), "member_offset": ("m", True),
+    "member_radius": ("m", True), "member_body": ("1", True),
+}
+
+
+def _body_variables(bodies) -> dict:
+    if not bodies.n_bodies:
+        return {}
+    out = {"body_member_start": (("body_start",), bodies.member_start, {"units": "1"})}
+    for name, (units, member) in _BODY_FIELDS.items():
+        v = getattr(bodies, name)
+        dims = ("particle" if member else "body",) + (() if v.ndim == 1 else (f"body_{v.shape[1]}",))
+        out[f"body_{name}"] = (dims, v, {"units": units})
+    return out
+
+
+def _bodies_from(ds, setup):
+    from .multisphere import MultisphereShape
+    from .rigid_bodies import RigidBodies
+
+    if "body_centre" not in ds:
+        return None
+    shapes = [MultisphereShape(s["offsets"], s["radii"]) for s in setup["body_shapes"]]
+    arrays = {name: ds[f"body_{name}"].values.copy() for name in _BODY_FIELDS}
+    return RigidBodies(shapes=shapes, member_start=ds["body_member_start"].values.copy(), **arrays)
 
 
 def attributes(path) -> dict:

@@ -5,10 +5,15 @@ One step (spheres, world-frame angular velocity):
 2. walls take their velocity for this step (prescribed table or servo) and move;
 3. forces at the new positions with the half-step velocities (as LIGGGHTS ``nve/sphere``);
 4. ``v += dt/2 F/m``, ``w += dt/2 T/I``, fused into ``dem.forces.particle_forces``.
+
+Runs with rigid multisphere bodies integrate the bodies instead (``dem.body_kernels``): the
+sphere kernels then give the member forces only and the body kernels kick, drift, rotate and
+place the members.  A run without bodies takes the plain-sphere path above.
 """
 
 from numba import literally, prange
 
+from .body_kernels import bodies_finish, bodies_kick_drift
 from .bonds import bond_forces, gather_bond_forces
 from .contact_laws import (
     NORMAL_EEPA,
@@ -129,7 +134,7 @@ MODE_ADVANCE, MODE_FINISH, MODE_FORCES = 0, 1, 2
 
 @kernel
 def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table, normal_model,
-           rolling_model, gravity, walls, bonds, step0):  # fmt: skip
+           rolling_model, gravity, walls, bonds, bodies, step0):  # fmt: skip
     """The step loop, compiled once per (normal, rolling) model pair (``literally``).
 
     ``MODE_ADVANCE``: run up to ``n_steps`` steps; when a particle has moved more than skin/2
@@ -137,6 +142,8 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
     the caller can rebuild the neighbour list and finish it with ``MODE_FINISH`` (forces and
     second half kick).  ``MODE_FORCES``: forces at the current state only.  Returns (steps
     completed, time [s], rebuild needed).  ``step0``: steps completed before this call.
+    ``bodies``: the arrays of ``dem.rigid_bodies.RigidBodies.kernel_arrays`` (no bodies: the
+    plain-sphere path, unchanged).
     """
     literally(normal_model)
     literally(rolling_model)
@@ -144,15 +151,23 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
     row_start, pair_j, jt_start, jt_pair, hist = pairs
     (wall_kind, wall_origin, wall_geom, wall_vel, wall_motion_kind, wall_motion_table,
      wall_servo, wall_table, wall_hist, wall_flag, block_load, wall_load) = walls  # fmt: skip
+    # rigid bodies: the sphere kernels give the member forces only (no kick, no gravity), the
+    # body kernels sum them, integrate the bodies and place the members (dem.body_kernels)
+    has_bodies = bodies[2].shape[0] > 0
+    g_spheres = gravity * 0.0 if has_bodies else gravity
     if mode != MODE_ADVANCE:
         kick_dt = 0.0 if mode == MODE_FORCES else 0.5 * dt
         step_now = step0 if mode == MODE_FORCES else step0 + 1
+        sphere_kick = 0.0 if has_bodies else kick_dt
         compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
                        row_start, pair_j, jt_start, jt_pair, hist,
-                       table, normal_model, rolling_model, dt, gravity, external,
+                       table, normal_model, rolling_model, dt, g_spheres, external,
                        wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,
-                       block_load, wall_load, kick_dt, False, reference, half_skin2, bonds,
+                       block_load, wall_load, sphere_kick, False, reference, half_skin2, bonds,
                        step_now, 2.0 * kick_dt)  # fmt: skip
+        if has_bodies:
+            bodies_finish(bodies, pos, vel, omega, force, torque, gravity, kick_dt, dt, False,
+                          reference, half_skin2)  # fmt: skip
         if mode == MODE_FORCES:
             return 0, t, False
         return 1, t, False
@@ -160,7 +175,10 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
         return 0, t, False
     # step 1: first half kick and drift; then each force pass also drifts the next step,
     # except the last, which ends on synchronous positions and velocities (2 passes a step)
-    exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
+    if has_bodies:
+        exceed = bodies_kick_drift(bodies, pos, vel, omega, dt, reference, half_skin2)
+    else:
+        exceed = kick_drift(pos, vel, omega, force, torque, mass, inertia, dt, reference, half_skin2)
     for s in range(n_steps):
         move_walls(t, dt, wall_origin, wall_vel, wall_motion_kind, wall_motion_table, wall_servo,
                    wall_load)  # fmt: skip
@@ -168,12 +186,22 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
         if exceed > 0:
             return s, t, True
         drift = s < n_steps - 1
-        exceed = compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
-                                row_start, pair_j, jt_start, jt_pair, hist,
-                                table, normal_model, rolling_model, dt, gravity, external,
-                                wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
-                                wall_flag, block_load, wall_load, 0.5 * dt, drift,
-                                reference, half_skin2, bonds, step0 + s + 1, dt)  # fmt: skip
+        if has_bodies:
+            compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
+                           row_start, pair_j, jt_start, jt_pair, hist,
+                           table, normal_model, rolling_model, dt, g_spheres, external,
+                           wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist,
+                           wall_flag, block_load, wall_load, 0.0, False,
+                           reference, half_skin2, bonds, step0 + s + 1, dt)  # fmt: skip
+            exceed = bodies_finish(bodies, pos, vel, omega, force, torque, gravity, 0.5 * dt, dt,
+                                   drift, reference, half_skin2)  # fmt: skip
+        else:
+            exceed = compute_forces(pos, vel, omega, force, torque, radius, mass, inertia, species,
+                                    row_start, pair_j, jt_start, jt_pair, hist,
+                                    table, normal_model, rolling_model, dt, gravity, external,
+                                    wall_kind, wall_origin, wall_geom, wall_vel, wall_table,
+                                    wall_hist, wall_flag, block_load, wall_load, 0.5 * dt, drift,
+                                    reference, half_skin2, bonds, step0 + s + 1, dt)  # fmt: skip
     return n_steps, t, False
 
 
@@ -185,44 +213,44 @@ def _steps(mode, n_steps, t, dt, half_skin2, reference, particles, pairs, table,
 
 @kernel
 def steps_hertz_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ, ROLLING_NONE,
-                  gravity, walls, bonds, s0)  # fmt: skip
+                  gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 @kernel
 def steps_hertz_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
-                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, s0)  # fmt: skip
+                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 @kernel
 def steps_hertz_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_HERTZ,
-                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, s0)  # fmt: skip
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 @kernel
 def steps_eepa_none(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA, ROLLING_NONE,
-                  gravity, walls, bonds, s0)  # fmt: skip
+                  gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 @kernel
 def steps_eepa_constant_torque(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
-                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, s0)  # fmt: skip
+                  ROLLING_CONSTANT_TORQUE, gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 @kernel
 def steps_eepa_elastic_plastic(mode, n, t, dt, h2, ref, particles, pairs, table, gravity, walls,
-    bonds, s0):  # fmt: skip
+    bonds, bodies, s0):  # fmt: skip
     return _steps(mode, n, t, dt, h2, ref, particles, pairs, table, NORMAL_EEPA,
-                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, s0)  # fmt: skip
+                  ROLLING_ELASTIC_PLASTIC, gravity, walls, bonds, bodies, s0)  # fmt: skip
 
 
 STEPS = {

@@ -76,9 +76,11 @@ def bin_particles(pos, cell_size, max_cells):
 
 
 @parallel_kernel
-def scan_pairs(pos, radius, skin, dims, cell_start, cell_list, cell_of, row_start, pair_j, write):
+def scan_pairs(pos, radius, skin, dims, cell_start, cell_list, cell_of, group, row_start, pair_j,
+               write):  # fmt: skip
     """Count (``write=False``, into ``row_start[i + 1]``) or write (``write=True``) partners.
 
+    Pairs with ``group[i] == group[j] >= 0`` (members of one rigid body) are never listed.
     Rows are sorted ascending in write mode.
     """
     n = pos.shape[0]
@@ -104,7 +106,7 @@ def scan_pairs(pos, radius, skin, dims, cell_start, cell_list, cell_of, row_star
                     cc = (z * dims[1] + y) * dims[0] + x
                     for m in range(cell_start[cc], cell_start[cc + 1]):
                         j = cell_list[m]
-                        if j <= i:
+                        if j <= i or (group[i] >= 0 and group[i] == group[j]):
                             continue
                         ddx = pos[i, 0] - pos[j, 0]
                         ddy = pos[i, 1] - pos[j, 1]
@@ -175,10 +177,14 @@ def carry_history(old_start, old_j, old_hist, new_start, new_j, new_hist):
 class NeighbourList:
     """Half Verlet list with contact history, rebuilt on demand (see module docstring)."""
 
-    def __init__(self, n: int, skin: float, max_radius: float, capacity: int | None = None):
+    def __init__(self, n: int, skin: float, max_radius: float, capacity: int | None = None,
+                 group=None):  # fmt: skip
+        """``group (n,)``: rigid-body index of each particle, pairs within one group >= 0 are
+        excluded (default: none excluded)."""
         if not skin > 0:
             raise ValueError(f"neighbour skin must be > 0 m, got {skin}")
         self.n = n
+        self.group = np.full(n, -1, np.int64) if group is None else np.asarray(group, np.int64).copy()
         self.skin = float(skin)
         self.cell_size = 2.0 * max_radius + self.skin
         self.capacity = int(capacity or max(64, 8 * n))
@@ -205,14 +211,14 @@ class NeighbourList:
             pos, self.cell_size, max(1000, 4 * self.n)
         )
         row_start = np.zeros(self.n + 1, np.int64)
-        scan_pairs(pos, radius, self.skin, dims, cell_start, cell_list, cell_of,
+        scan_pairs(pos, radius, self.skin, dims, cell_start, cell_list, cell_of, self.group,
                    row_start, self.pair_j, False)  # fmt: skip
         total = prefix_sum(row_start)
         if total > self.capacity:  # overflow: grow, never truncate
             self.capacity = int(math.ceil(1.5 * total))
             self.grows += 1
         pair_j = np.zeros(self.capacity, np.int64)
-        scan_pairs(pos, radius, self.skin, dims, cell_start, cell_list, cell_of,
+        scan_pairs(pos, radius, self.skin, dims, cell_start, cell_list, cell_of, self.group,
                    row_start, pair_j, True)  # fmt: skip
         hist = np.zeros((self.capacity, N_HIST))
         carry_history(old_start, old_j, old_hist, row_start, pair_j, hist)

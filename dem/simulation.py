@@ -20,6 +20,7 @@ from .forces import empty_block_load
 from .integrator import MODE_ADVANCE, MODE_FINISH, MODE_FORCES, STEPS
 from .materials import Interaction, Material, pair_table, wall_table
 from .neighbour import NeighbourList
+from .rigid_bodies import RigidBodies
 from .timestep import estimates
 from .walls import pack_walls
 
@@ -48,6 +49,11 @@ class Simulation:
     max_stability_number : largest allowed ``omega_max dt``, with omega_max the largest
         per-particle estimate of ``dem.diagnostics.pair_stats`` (sums over a particle's
         contacts; 2 is the undamped limit of a linear oscillator, less with damping).
+    bonds : ``dem.bonds.Bonds`` between particles (members), or None.
+    bodies : ``dem.rigid_bodies.RigidBodies``: the particles are then the bodies' member
+        spheres (``positions``, ``radii``, ``species`` must be theirs, see
+        :meth:`from_bodies`; velocities come from the bodies).  The run owns and advances the
+        given object.
     """
 
     def __init__(
@@ -71,6 +77,7 @@ class Simulation:
         max_stability_number: float = 1.0,
         check_time_step: bool = True,
         bonds=None,
+        bodies=None,
         _restore: bool = False,
     ):
         self.positions = np.array(positions, dtype=float, order="C").reshape(-1, 3)
@@ -113,6 +120,9 @@ class Simulation:
                                    else np.array(angular_velocities, float).reshape(n, 3))  # fmt: skip
         density = np.array([m.density for m in self.materials])[self.species]
         self.masses = density * 4.0 / 3.0 * math.pi * self.radii**3
+        self.bodies = RigidBodies.empty() if bodies is None else bodies
+        if bodies is not None:
+            self._attach_bodies(bodies, _restore)
         self.inertia = 0.4 * self.masses * self.radii**2
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
@@ -132,7 +142,8 @@ class Simulation:
             raise ValueError(f"bonds were made for {bonds.n_particles} particles, not {n}")
         self.bonds = bonds
         self.skin = float(skin) if skin is not None else 0.5 * float(self.radii.max())
-        self.nl = NeighbourList(n, self.skin, float(self.radii.max()))
+        self.nl = NeighbourList(n, self.skin, float(self.radii.max()),
+                                group=self.bodies.member_body if bodies is not None else None)  # fmt: skip
         self.time = 0.0
         self.step = 0
         self.stability_number = 0.0
@@ -142,6 +153,28 @@ class Simulation:
         self.nl.build(self.positions, self.radii)
         if not _restore:
             self._compute_forces()
+
+    @classmethod
+    def from_bodies(cls, bodies, materials, **kwargs) -> Simulation:
+        """A run of rigid multisphere bodies (``dem.rigid_bodies.RigidBodies``); keyword
+        arguments as for the constructor."""
+        pos, _, _ = bodies.member_state()
+        return cls(pos, bodies.member_radius, bodies.member_species, materials, bodies=bodies,
+                   **kwargs)  # fmt: skip
+
+    def _attach_bodies(self, bodies, restore: bool) -> None:
+        """Check the members against the particles and take the member state from the bodies;
+        member masses are the body masses (physics.md §5.2)."""
+        n = self.positions.shape[0]
+        if bodies.n_members != n:
+            raise ValueError(f"bodies have {bodies.n_members} member spheres, the run {n} particles")
+        if not np.array_equal(bodies.member_radius, self.radii):
+            raise ValueError("radii must be the bodies' member radii (use Simulation.from_bodies)")
+        if not np.array_equal(bodies.member_species, self.species):
+            raise ValueError("species must be the bodies' member species (use Simulation.from_bodies)")
+        if not restore:
+            self.positions, self.velocities, self.angular_velocities = bodies.member_state()
+        self.masses = bodies.mass[bodies.member_body].copy()
 
     # ------------------------------------------------------------------ set-up checks
     @property
@@ -219,7 +252,7 @@ class Simulation:
         kernel = STEPS[NORMAL_MODELS[self.normal_model], ROLLING_MODELS[self.rolling_model]]
         return kernel(mode, m, self.time, self.dt, (0.5 * self.skin) ** 2, self.nl.reference,
                       particles, pairs, self.table, self.gravity, walls,
-                      self.bonds.kernel_arrays(), self.step)  # fmt: skip
+                      self.bonds.kernel_arrays(), self.bodies.kernel_arrays(), self.step)  # fmt: skip
 
     def _compute_forces(self) -> None:
         self._steps(MODE_FORCES, 0)
@@ -369,7 +402,9 @@ class Simulation:
                 "position": b.break_pos[k]}  # fmt: skip
 
     def kinetic_energy(self) -> float:
-        """Translational plus rotational kinetic energy [J]."""
+        """Translational plus rotational kinetic energy [J] (of the bodies, in a run with bodies)."""
+        if self.bodies.n_bodies:
+            return self.bodies.kinetic_energy()
         return float(0.5 * (self.masses * (self.velocities**2).sum(1)).sum()
                      + 0.5 * (self.inertia * (self.angular_velocities**2).sum(1)).sum())  # fmt: skip
 
