@@ -118,7 +118,8 @@ def particle_forces(
     first half kick and the drift of the next step (the same operations in the same order as
     separate passes, so results are unchanged) and returns how many particles then moved more
     than skin/2 from ``reference`` (``half_skin2`` = (skin/2)^2); otherwise it returns 0.
-    ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``) and
+    ``wall_hist (n * nw, N_HIST)`` holds particle-wall histories (row ``p * nw + w``; columns
+    ``H_OUT:H_OUT + 3``: the force on the particle [N] while active) and
     ``wall_flag (n * nw,) uint8`` marks the active ones (a compact array to scan every step);
     ``block_load (n_block, nw, 6)`` receives each block's (force on wall, torque about the
     wall origin).
@@ -179,6 +180,9 @@ def particle_forces(
                 tx += -li * cx + mx
                 ty += -li * cy + my
                 tz += -li * cz + mz
+                wall_hist[hk, H_OUT + 0] = gx  # force on the particle, for diagnostics
+                wall_hist[hk, H_OUT + 1] = gy
+                wall_hist[hk, H_OUT + 2] = gz
                 # load on the wall: -F at the contact point and -M_roll, torque about the wall origin
                 px = x - li * nx - wall_origin[w, 0]
                 py = y - li * ny - wall_origin[w, 1]

@@ -401,6 +401,13 @@ class Simulation:
                 "time": b.break_step[k] * self.dt, "mode": b.break_mode[k],
                 "position": b.break_pos[k]}  # fmt: skip
 
+    def contacts(self):
+        """The contact network now: pair contacts, intact bonds and wall contacts with their
+        forces and points (:class:`dem.contacts.ContactNetwork`)."""
+        from .contacts import contact_network
+
+        return contact_network(self)
+
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy [J] (of the bodies, in a run with bodies)."""
         if self.bodies.n_bodies:
