@@ -382,6 +382,10 @@ class Simulation:
     def wall_velocity(self, name: str) -> np.ndarray:
         return self._packed.velocity[self._wall_index(name)].copy()
 
+    def set_wall_position(self, name: str, origin) -> None:
+        """Move wall ``name`` to ``origin`` [m] at once (only safe where it touches nothing)."""
+        self._packed.origin[self._wall_index(name)] = np.asarray(origin, float).reshape(3)
+
     def set_wall_motion(self, name: str, motion) -> None:
         """Give wall ``name`` a new motion law from now on (prescribed times are absolute)."""
         w = self._wall_index(name)

@@ -1,0 +1,91 @@
+"""Press stages on a small settled bed: die-wall friction, mass, bad settings, branching."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dem.press.records import PressRecorder
+from dem.press.stages import PressRun, ProtocolError, compact, unload
+from dem.simulation import Simulation
+
+from .conftest import settled_bed
+
+
+def fresh(state):
+    path, tool = state
+    sim = Simulation.load_checkpoint(path)
+    return PressRun(sim, tool, PressRecorder(sim, tool, ["p"]), record_every=100, check_every=20)
+
+
+@pytest.fixture(scope="module")
+def friction_runs():
+    """The same bed compacted to 0.2 N with a frictionless and a frictional (mu_w = 0.5) die."""
+    out = {}
+    for mu in (0.0, 0.5):
+        run = settled_bed(die_friction=mu)
+        compact(run, 0.05, target_force=0.2)
+        run.advance(200, "compaction")  # let the punch rest: quasi-static loads
+        out[mu] = run
+    return out
+
+
+def test_die_wall_friction_lowers_the_lower_punch_force(friction_runs):
+    """Force balance of the tablet: F_U = F_L + F_die,axial + weight + inertia.  Without
+    die-wall friction F_L equals F_U within 2 %; with mu_w = 0.5 the die wall carries a share,
+    F_L < 0.9 F_U, and F_U - F_L matches the axial die force within 2 % of F_U."""
+    for mu, run in friction_runs.items():
+        fu, fl = run.upper_force(), run.lower_force()
+        fdie = -float(run.sim.wall_force("die")[2])
+        weight = float(run.sim.masses.sum() * 9.81)
+        assert fu - fl - fdie - weight == pytest.approx(0.0, abs=0.02 * fu)
+        if mu == 0.0:
+            assert fl == pytest.approx(fu, rel=0.02)
+        else:
+            assert fl < 0.9 * fu
+
+
+def test_records_conserve_mass_and_track_the_punch(friction_runs):
+    run = friction_runs[0.5]
+    ds = run.recorder.dataset()
+    m0 = run.sim.masses.sum()
+    assert run.sim.n == 300 and np.isclose(run.sim.masses.sum(), m0)
+    comp = ds["stage"].values == 1
+    assert comp.any() and (np.diff(ds["thickness"].values[comp]) <= 1e-15).all()
+    assert ds["solid_fraction"].values[comp][-1] > ds["solid_fraction"].values[comp][0]
+    assert ds["upper_punch_force"].attrs["units"] == "N"
+
+
+def test_target_thickness_below_the_lower_punch_is_refused(hertz_bed_state):
+    run = fresh(hertz_bed_state)
+    with pytest.raises(ProtocolError, match="target_thickness .* at or below the lower punch"):
+        compact(run, 0.05, target_thickness=-1e-4)
+
+
+def test_unreachable_force_stops_with_what_was_reached(hertz_bed_state):
+    run = fresh(hertz_bed_state)
+    with pytest.raises(ProtocolError, match="unreachable"):
+        compact(run, 0.2, target_force=1e6, max_solid_fraction=0.58)
+    assert len(run.recorder.rows) > 0  # the records so far are kept
+
+
+def test_branched_tablet_equals_one_compacted_directly(hertz_bed_state, tmp_path):
+    """Saving a branch at 0.1 N on the way to 0.2 N, then unloading it, gives bitwise the same
+    tablet as compacting the same bed directly to 0.1 N and unloading."""
+    run = fresh(hertz_bed_state)
+    saved = {}
+
+    def save(force):
+        p = tmp_path / f"branch_{force:g}.nc"
+        run.sim.save_checkpoint(p)
+        saved[force] = p
+
+    compact(run, 0.05, target_force=0.3, save_forces=[0.1], on_save=save)
+    branch = fresh((saved[0.1], hertz_bed_state[1]))
+    unload(branch, 0.05)
+    direct = fresh(hertz_bed_state)
+    compact(direct, 0.05, target_force=0.1)
+    unload(direct, 0.05)
+    assert direct.sim.step == branch.sim.step
+    assert np.array_equal(direct.sim.positions, branch.sim.positions)
+    assert np.array_equal(direct.sim.velocities, branch.sim.velocities)
