@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -59,11 +60,19 @@ class OuterShape:
         return a * np.array([[1.0, c, c], [0.0, s, c3y], [0.0, 0.0, math.sqrt(1 - c * c - c3y * c3y)]])
 
     def _faces(self):
-        """Unit face normals (3, 3) as rows and half distances between opposite faces (3,) [m]."""
+        """Unit face normals (3, 3) as rows and half distances between opposite faces (3,) [m]
+        (computed once per shape: the relaxations call this every step)."""
+        return self._face_table
+
+    @cached_property
+    def _face_table(self):
         e = self.edges()
         n = np.array([np.cross(e[:, (i + 1) % 3], e[:, (i + 2) % 3]) for i in range(3)])
         n /= np.linalg.norm(n, axis=1)[:, None]
-        return n, 0.5 * np.abs(np.einsum("ij,ji->i", n, e))
+        n.flags.writeable = False
+        half = 0.5 * np.abs(np.einsum("ij,ji->i", n, e))
+        half.flags.writeable = False
+        return n, half
 
     @property
     def volume(self) -> float:
