@@ -10,6 +10,8 @@ The defaults follow the source study: primary diameter 50 um, cluster radius 0.4
 primaries at solid fraction 0.55).  For fast calibration runs build scaled-down clusters with
 ``outer_size = factor * DEFAULT_CLUSTER_RADIUS`` at the same primary size (primary count ~
 factor^3), or scale a built cluster geometrically with :meth:`Cluster.scaled`.
+Clusters of rigid multisphere primaries (dual, quad, spheroid, ...) are built by
+:func:`dem.multisphere_clusters.build_multisphere_cluster`.
 """
 
 from __future__ import annotations
