@@ -139,7 +139,7 @@ def _bond_variables(bonds) -> dict:
 
 
 def _bonds_from(ds, n: int):
-    from .bonds import Bonds, make_bonds
+    from .bond_model import Bonds, make_bonds
 
     if "bond_i" not in ds:  # written before bonds existed: none
         return None

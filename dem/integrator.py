@@ -9,7 +9,7 @@ One step (spheres, world-frame angular velocity):
 
 from numba import literally, prange
 
-from .bonds import bond_forces, gather_bond_forces
+from .bond_kernels import bond_forces, gather_bond_forces
 from .contact_laws import (
     NORMAL_EEPA,
     NORMAL_HERTZ,

@@ -13,7 +13,8 @@ import numba
 import numpy as np
 
 from . import checkpoint
-from .bonds import bond_critical_time_step, make_bonds
+from .bond_model import make_bonds
+from .bond_timestep import bond_critical_time_step
 from .contact_laws import N_HIST, NORMAL_MODELS, ROLLING_MODELS
 from .diagnostics import pair_stats, wall_stats
 from .forces import empty_block_load
