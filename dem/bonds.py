@@ -6,6 +6,7 @@ The model lives in small modules, re-exported here so ``from dem.bonds import X`
 - :mod:`dem.bond_kernels`: the compiled update/failure kernel :func:`bond_forces` (the model's
   equations are in its module docstring) and :func:`gather_bond_forces`;
 - :mod:`dem.bond_timestep`: :func:`bond_critical_time_step`, :func:`dimer_frequencies`;
+- :mod:`dem.bond_strength`: per-bond strength scatter, :func:`weibull_strengths`;
 - :mod:`dem.bond_driver`: :func:`integrate_bonded`, a bonds-only test driver.
 
 Bonds act inside the engine's step loop through ``Simulation(bonds=...)``.
@@ -37,6 +38,7 @@ from .bond_model import (
     bond_table,
     make_bonds,
 )
+from .bond_strength import weibull_scale, weibull_strengths
 from .bond_timestep import bond_critical_time_step, dimer_frequencies
 
 __all__ = [
@@ -44,5 +46,5 @@ __all__ = [
     "B_TAU_C", "BREAK_NONE", "BREAK_SHEAR", "BREAK_TENSION", "N_BOND_OUT", "N_BOND_PARAM",
     "O_FORCE_I", "O_FORCE_J", "O_TORQUE_I", "O_TORQUE_J", "BondTable", "BondedRun", "Bonds",
     "bond_critical_time_step", "bond_forces", "bond_table", "dimer_frequencies",
-    "gather_bond_forces", "integrate_bonded", "make_bonds",
+    "gather_bond_forces", "integrate_bonded", "make_bonds", "weibull_scale", "weibull_strengths",
 ]  # fmt: skip
