@@ -36,12 +36,17 @@ def describe(cfg: RunConfig) -> str:
     counts = np.bincount(cfg.species, minlength=len(cfg.materials))
     sp = ", ".join(f"{m.name}: {c}" for m, c in zip(cfg.materials, counts, strict=True))
     n_rec = cfg.n_steps // cfg.record_every + 1
-    return (
+    text = (
         f"{cfg.n_particles} particles ({sp}), {len(cfg.walls)} walls, contact "
         f"{cfg.normal_model}/{cfg.rolling_model}\n"
         f"{cfg.n_steps} steps of {cfg.time_step:.4g} s = {cfg.duration:.6g} s, a record every "
         f"{cfg.record_every} steps ({n_rec} records)"
     )
+    if cfg.bonds is not None:
+        text += (f"\n{cfg.bonds.n_clusters} bonded clusters, {cfg.bonds.n_bonds} bonds; bond "
+                 f"critical time step {cfg.bond_time_step:.4g} s (time_step is "
+                 f"{cfg.time_step / cfg.bond_time_step:.1%} of it)")  # fmt: skip
+    return text
 
 
 def estimate(sim, cfg: RunConfig) -> str:

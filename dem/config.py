@@ -68,6 +68,11 @@ Particle generator blocks
   center, max_attempts: 200}``
 - ``{generator: file, path: x.csv}``: columns ``x_m,y_m,z_m,radius_m,species`` (SI, species
   names); a relative path is relative to the config file.
+- ``{generator: clusters, shape, outer_size, primary_radius, target_solid_fraction, species,
+  centers | lattice, bonds: {normal_stiffness, shear_stiffness, critical_normal_stress,
+  critical_shear_stress, ...}, ...}``: bonded clusters (granules) of primaries, bonded within
+  each cluster only; all keys, units and ranges in :mod:`dem.config_clusters`.  The time step
+  must not exceed the bond springs' critical step (physics §2.4); ``tabletdem check`` reports it.
 
 ``species`` is a species name or ``{name: number fraction, ...}``.
 
@@ -98,6 +103,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from .config_clusters import BondSpec
 
 # The helpers below lived in this module before it was split; the names not used here are
 # re-exported so that ``from dem.config import X`` keeps working.
@@ -143,7 +150,9 @@ class RunConfig:
 
     ``positions (n, 3) [m]``, ``radii (n,) [m]``, ``species (n,) int`` index into
     ``materials``; ``time_step [s]``, ``n_steps``, ``record_every`` (steps between records),
-    ``gravity (3,) [m s-2]``, ``rayleigh_time_step [s]`` of the smallest sphere.
+    ``gravity (3,) [m s-2]``, ``rayleigh_time_step [s]`` of the smallest sphere; ``bonds``:
+    the clusters' per-bond parameters (``None`` without clusters) and ``bond_time_step [s]``
+    their critical step (``inf`` without bonds).
     """
 
     path: Path | None
@@ -169,6 +178,8 @@ class RunConfig:
     check_interval: int
     rayleigh_time_step: float
     wall_paths: dict = field(default_factory=dict)
+    bonds: BondSpec | None = None
+    bond_time_step: float = math.inf
 
     @property
     def species_names(self) -> list[str]:
@@ -236,7 +247,7 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
     mats = _species(top, models)
     overrides = _pair_overrides(top, mats, models)
     walls, paths = _walls(top, mats, models)
-    x, r, s, owner = _particles(top, mats, np.random.default_rng(seed), base_dir)
+    x, r, s, owner, bonds = _particles(top, mats, np.random.default_rng(seed), base_dir)
 
     rho = np.array([m.density for m in mats])[s]
     g = np.array([m.shear_modulus for m in mats])[s]
@@ -268,6 +279,7 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
         gravity = (0.0, 0.0, -top.quantity("gravity", "acceleration", 9.81))
     skin = top.quantity("skin", "length", None, rng=(0.0, INF, False, False), unit="m")
 
+    t_bond = _check_bond_time_step(bonds, x, r, rho, dt, ts)
     _check_walls(walls, paths, duration, float(r.min()))
     _check_particles(x, r, owner, walls, paths, frac)
     return RunConfig(
@@ -276,8 +288,26 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
         positions=x, radii=r, species=s, time_step=dt, n_steps=n_steps,
         record_every=record_every, gravity=tuple(float(v) for v in gravity), skin=skin,
         normal_model=models[0], rolling_model=models[1], max_overlap_fraction=frac,
-        check_interval=check_interval, rayleigh_time_step=t_r, wall_paths=paths,
+        check_interval=check_interval, rayleigh_time_step=t_r, wall_paths=paths, bonds=bonds,
+        bond_time_step=t_bond,
     )
+
+
+def _check_bond_time_step(bonds, x, r, rho, dt, ts) -> float:
+    """Critical step of the clusters' bond springs [s] (inf without bonds); a larger
+    ``time_step`` is an error here, before any computation (the engine refuses it too)."""
+    if bonds is None or bonds.n_bonds == 0:
+        return math.inf
+    from .bond_timestep import bond_critical_time_step
+
+    mass = rho * 4.0 / 3.0 * math.pi * r**3
+    crit = bond_critical_time_step(r, mass, 0.4 * mass * r**2, bonds.make(r))["critical"]
+    if dt > crit:
+        given = f"{ts}" if isinstance(ts, dict) else repr(ts)
+        raise ConfigError(f"field 'time_step' = {given} ({dt:.4g} s) must be <= {crit:.4g} s, the "
+                          "critical step of the clusters' bond springs (sqrt(m / sum k), physics "
+                          f"§2.4); 0.1-0.3 of it is advised, e.g. '{0.2 * crit:.2g} s'", "time_step")
+    return crit
 
 
 def build_simulation(cfg: RunConfig, threads: int | None = None):
@@ -298,6 +328,7 @@ def build_simulation(cfg: RunConfig, threads: int | None = None):
             time_step=cfg.time_step, gravity=cfg.gravity, normal_model=cfg.normal_model,
             rolling_model=cfg.rolling_model, skin=cfg.skin, threads=threads,
             max_overlap_fraction=cfg.max_overlap_fraction, check_interval=cfg.check_interval,
+            bonds=cfg.bonds.make(cfg.radii) if cfg.bonds is not None else None,
         )
     except (ValueError, SimulationError) as err:
         raise ConfigError(f"the engine rejects this set-up: {err}", None, where) from None

@@ -10,11 +10,13 @@ step                                (time)                      1
 kinetic_energy                      (time)                      J
 n_contacts                          (time)                      1
 coordination_number                 (time)                      1
+intact_bonds                        (time)                      1
 wall_force, wall_position,          (time, wall, xyz)           N, m,
 wall_velocity [, wall_torque]                                   m s-1, N m
 position, velocity,                 (particle, xyz)             m, m s-1,
 angular_velocity                                                rad s-1
 radius, mass, species               (particle)                  m, kg, 1
+cluster (configs with clusters)     (particle)                  1
 density, shear_modulus,             (species_name)              kg m-3, Pa,
 poisson_ratio                                                   1
 wall_type                           (wall)                      (string)
@@ -48,6 +50,7 @@ _RECORD_ATTRS = {
     "kinetic_energy": ("translational plus rotational kinetic energy of the particles", "J"),
     "n_contacts": ("number of particle-particle contacts with positive overlap", "1"),
     "coordination_number": ("coordination number 2 Nc / Np (particle-particle)", "1"),
+    "intact_bonds": ("number of intact bonds", "1"),
     "wall_force": ("force of the particles on the wall", "N"),
     "wall_torque": ("torque of the particles on the wall about its origin", "N m"),
     "wall_position": ("wall origin (plane point, die axis at z = 0, punch face centre)", "m"),
@@ -132,6 +135,10 @@ def run_dataset(sim, cfg, history: str | None = None) -> xr.Dataset:
                                   ("poisson_ratio", "Poisson ratio of the species", "1")):
         data[key] = (("species_name",), np.array([getattr(m, key) for m in cfg.materials]),
                      {"long_name": long_name, "units": units})  # fmt: skip
+    spec = getattr(cfg, "bonds", None)
+    if spec is not None:
+        data["cluster"] = (("particle",), spec.cluster.astype(np.int32),
+                           {"long_name": "bonded cluster of the particle (-1: none)", "units": "1"})
     data["wall_type"] = (("wall",), np.array([type(w).__name__.lower() for w in cfg.walls],
                                              dtype=object), {"long_name": "wall type"})
     data["seed"] = (("run",), np.array([cfg.seed], np.int64),
@@ -219,6 +226,10 @@ def summarize(ds: xr.Dataset) -> str:
         lines.append(f"final KE       {float(ds['kinetic_energy'].values[-1]):.4g} J")
         lines.append(f"final contacts {int(ds['n_contacts'].values[-1])}, coordination number "
                      f"{float(ds['coordination_number'].values[-1]):.3f}")
+        if "intact_bonds" in ds and int(ds["intact_bonds"].values[0]) > 0:
+            n_cl = int(ds["cluster"].values.max()) + 1 if "cluster" in ds else "?"
+            lines.append(f"bonds          intact {int(ds['intact_bonds'].values[0])} -> "
+                         f"{int(ds['intact_bonds'].values[-1])} ({n_cl} clusters)")
     if ds.sizes.get("wall", 0):
         w = max(4, *(len(str(x)) for x in ds["wall"].values))
         lines.append(f"walls (final)  {'name':<{w}}  {'type':<8}  {'force [N]':<38}  "

@@ -75,6 +75,7 @@ DIMENSIONS: dict[str, tuple[Dim, str]] = {
     "angular_velocity": (_d(s=-1), "10 rad/s"),
     "force": (_d(m=1, kg=1, s=-2), "-0.0092 N"),
     "pressure": (_d(m=-1, kg=1, s=-2), "5e7 Pa"),
+    "stiffness_per_area": (_d(m=-2, kg=1, s=-2), "2.42e9 N/m3"),  # bond S_n, S_t
     "density": (_d(m=-3, kg=1), "1500 kg/m3"),
     "energy": (_d(m=2, kg=1, s=-2), "1e-9 J"),
     "surface_energy": (_d(kg=1, s=-2), "0.05 J/m2"),
