@@ -14,7 +14,7 @@ place the members.  A run without bodies takes the plain-sphere path above.
 from numba import literally, prange
 
 from .body_kernels import bodies_finish, bodies_kick_drift
-from .bonds import bond_forces, gather_bond_forces
+from .bond_kernels import bond_forces, gather_bond_forces
 from .contact_laws import (
     NORMAL_EEPA,
     NORMAL_HERTZ,
