@@ -15,8 +15,10 @@ Choices (physics.md §5.2):
   the calibration, as in EDEM);
 * a plain sphere in a run with bodies is a one-member body (exact mass properties).
 
-Mass properties are integrated once per (shape, density) with ``dem.multisphere.mass_properties``
-(columns method, stated accuracy there) or exactly for non-overlapping members.
+Mass properties are integrated once per shape at unit density (then scaled by each body's
+density, so every body of a shape shares one principal frame) with
+``dem.multisphere.mass_properties`` (columns method, stated accuracy there), or exactly for
+non-overlapping members.
 """
 
 from __future__ import annotations
@@ -75,8 +77,8 @@ class RigidBodies:
 
     @classmethod
     def from_shapes(cls, shapes, shape_index, centres, quaternions, species, densities,
-                    velocities=None, angular_velocities=None,
-                    resolution: int = 40) -> RigidBodies:  # fmt: skip
+                    velocities=None, angular_velocities=None, resolution: int = 40,
+                    properties=None) -> RigidBodies:  # fmt: skip
         """Bodies from a list of shapes and, per body, its shape, pose and material.
 
         Parameters
@@ -90,6 +92,11 @@ class RigidBodies:
         densities : (n_species,) [kg m-3], indexed by ``species``.
         velocities : (nb, 3) [m s-1]; angular_velocities : (nb, 3) world [rad s-1].
         resolution : grid resolution of the mass integration of overlapping shapes.
+        properties : list of :class:`~dem.multisphere.MassProperties` at unit density, one per
+            shape, defining the principal frames the quaternions refer to (e.g. a built
+            cluster's ``shape_properties``); default: integrated here, once per shape.  The
+            principal frame of a shape with equal moments is not unique, so quaternions must be
+            used with the properties they were made for.
         """
         shapes = list(shapes)
         shape_index = np.asarray(shape_index, np.int64).reshape(-1)
@@ -104,16 +111,21 @@ class RigidBodies:
             raise ValueError(f"species must be in [0, {densities.shape[0] - 1}]")
         centres = np.array(centres, float).reshape(nb, 3)
         quat = normalise_quaternion(np.array(quaternions, float).reshape(nb, 4))
-        props = {}
-        for s, sp in set(zip(shape_index.tolist(), species.tolist(), strict=True)):
-            props[s, sp] = shape_mass_properties(shapes[s], float(densities[sp]), resolution)
+        if properties is None:
+            used = sorted(set(shape_index.tolist()))
+            unit = {s: shape_mass_properties(shapes[s], 1.0, resolution) for s in used}
+        else:
+            if len(properties) != len(shapes):
+                raise ValueError(f"properties: {len(properties)} given for {len(shapes)} shapes")
+            unit = dict(enumerate(properties))
         counts = np.array([shapes[s].count for s in shape_index], np.int64)
         start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        per_body = [props[s, sp] for s, sp in zip(shape_index.tolist(), species.tolist(), strict=True)]
+        per_body = [unit[s] for s in shape_index.tolist()]
+        rho = densities[species]
         offset = np.concatenate([p.body_offsets for p in per_body])
         radius = np.concatenate([p.radii for p in per_body])
-        mass = np.array([p.mass for p in per_body])
-        moments = np.array([p.principal_moments for p in per_body])
+        mass = np.array([p.mass for p in per_body]) * rho
+        moments = np.array([p.principal_moments for p in per_body]) * rho[:, None]
         vel = np.zeros((nb, 3)) if velocities is None else np.array(velocities, float).reshape(nb, 3)
         ang = np.zeros((nb, 3))
         if angular_velocities is not None:
@@ -124,6 +136,16 @@ class RigidBodies:
         return cls(shapes, shape_index, species, centres, vel, quat, ang, mass, moments, start,
                    offset, radius, np.repeat(np.arange(nb, dtype=np.int64), counts), np.zeros((nb, 3)),
                    np.zeros((nb, 3)))  # fmt: skip
+
+    @classmethod
+    def from_cluster(cls, cluster, densities, species_of_tag=None) -> RigidBodies:
+        """Bodies of a ``dem.multisphere_clusters.MultisphereCluster`` (its principal frames);
+        ``species_of_tag`` maps material tags to species (default: the tag)."""
+        tags = cluster.body_material
+        species = tags if species_of_tag is None else np.array([species_of_tag[int(t)] for t in tags])
+        return cls.from_shapes(cluster.shapes, cluster.body_shape, cluster.body_centres,
+                               cluster.body_quaternions, species, densities,
+                               properties=cluster.shape_properties)  # fmt: skip
 
     @classmethod
     def spheres(cls, positions, radii, species, densities, velocities=None) -> RigidBodies:
