@@ -1,0 +1,1 @@
+"""Shared builders of the analysis tests: hand-made contact arrangements with known forces."""
