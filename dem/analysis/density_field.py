@@ -94,6 +94,14 @@ def _spheres(positions, radii):
     return x, r
 
 
+def _counts(name, values):
+    """Grid sizes as ints >= 1."""
+    out = tuple(int(v) for v in np.atleast_1d(values))
+    if any(v < 1 or v != w for v, w in zip(out, np.atleast_1d(values), strict=True)):
+        raise ValueError(f"{name} must be integers >= 1, got {values!r}")
+    return out
+
+
 def _voxel_size(radii, voxel_size):
     return 0.2 * float(np.min(radii)) if voxel_size is None else float(positive("voxel_size", voxel_size))
 
@@ -111,7 +119,9 @@ def cartesian_voxel_fraction(positions, radii, lower, cell_size, shape, voxel_si
     edge a = ``cell_size`` [m] (scalar or per axis); each cell holds ceil(a / voxel_size) voxels
     per axis (default voxel_size d_min / 10)."""
     x, r = _spheres(positions, radii)
-    shape = tuple(int(s) for s in shape)
+    shape = _counts("shape", shape)
+    if len(shape) != 3:
+        raise ValueError(f"shape must have 3 entries, got {shape!r}")
     a = positive("cell_size", np.broadcast_to(np.asarray(cell_size, float), (3,)))
     m = np.ceil(a / _voxel_size(r, voxel_size) - 1e-9).astype(np.int64)
     nv = np.array(shape) * m
@@ -126,6 +136,7 @@ def cylindrical_voxel_fraction(positions, radii, centre, z_lower, ring_width, n_
     axis through ``centre`` (x, y) [m], in layers [z_lower + l dz, z_lower + (l+1) dz]."""
     x, r = _spheres(positions, radii)
     dr, dz = float(positive("ring_width", ring_width)), float(positive("cell_height", cell_height))
+    (n_rings,), (n_layers,) = _counts("n_rings", n_rings), _counts("n_layers", n_layers)
     h = _voxel_size(r, voxel_size)
     outer = dr * n_rings
     nxy, mz = int(math.ceil(2 * outer / h - 1e-9)), int(math.ceil(dz / h - 1e-9))

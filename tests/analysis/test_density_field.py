@@ -91,5 +91,9 @@ def test_gaussian_kernel_value_and_truncation():
 def test_argument_checks():
     with pytest.raises(ValueError, match="radii must be > 0"):
         df.cartesian_voxel_fraction([[0, 0, 0]], [0.0], (0, 0, 0), 1e-3, (1, 1, 1))
+    with pytest.raises(ValueError, match="shape must be integers >= 1"):
+        df.cartesian_voxel_fraction([[0, 0, 0]], [R], (0, 0, 0), 1e-3, (0, 1, 1))
+    with pytest.raises(ValueError, match="n_rings must be integers >= 1"):
+        df.cylindrical_voxel_fraction([[0, 0, 0]], [R], (0, 0), 0.0, 1e-3, 2.5, 1e-3, 1)
     with pytest.raises(ValueError, match="radii must have one entry per position"):
         df.coarse_grained_solid_fraction([[0, 0, 0]], [[0, 0, 0], [1, 1, 1]], [R])
