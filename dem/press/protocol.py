@@ -22,6 +22,7 @@ import numpy as np
 
 from .hardness import hardness_test
 from .records import PressRecorder
+from .snapshots import snapshot
 from .stages import PressRun, ProtocolError, compact, eject, rest, settle, unload
 from .tooling import Tooling
 
@@ -110,14 +111,17 @@ def _write_json(path: Path, data) -> None:
     os.replace(tmp, path)
 
 
-def _finish_tablet(run: PressRun, s: ProtocolSettings, h_min: float, label: str) -> dict:
-    """Unloading, ejection, rest and hardness of one tablet (a branch or the main run)."""
+def _finish_tablet(run: PressRun, s: ProtocolSettings, h_min: float, label: str, snap=None) -> dict:
+    """Unloading, ejection, rest and hardness of one tablet (a branch or the main run);
+    ``snap(name, sim)`` takes snapshots (after rest: ``ejected``; after the break: ``broken``)."""
     out = {}
     if s.dwell_time > 0:
         run.advance(int(round(s.dwell_time / run.sim.dt)), "compaction")
     out.update(unload(run, s.unloading_speed or s.compaction_speed))
     out.update(eject(run, s.ejection_speed))
     out.update(rest(run, s.rest_time, h_min))
+    if snap is not None:
+        snap("ejected", run.sim)
     if s.hardness:
         try:
             h = hardness_test(run.sim, run.tooling, s.plate_speed, s.max_plate_travel, s.break_drop,
@@ -128,6 +132,8 @@ def _finish_tablet(run: PressRun, s: ProtocolSettings, h_min: float, label: str)
             out["hardness_curve"] = {k: np.asarray(v).tolist() for k, v in curve.items()}
             return out
         out.update({k: h[k] for k in ("hardness", "tensile_strength", "peak_displacement")})
+        if snap is not None:
+            snap("broken", h["simulation"])
         out["hardness_curve"] = {k: h[k].tolist() for k in ("time", "displacement", "force", "intact_bonds")}
     return out
 
@@ -136,8 +142,9 @@ class Protocol:
     """Run :class:`ProtocolSettings` on a simulation in a tooling, in work folder ``work``."""
 
     def __init__(self, sim, tool: Tooling, settings: ProtocolSettings, species_names, work,
-                 solid_volume=None, mean_diameter=None):  # fmt: skip
+                 solid_volume=None, mean_diameter=None, cluster=None):  # fmt: skip
         settings.validate(tool)
+        self.cluster = cluster
         self.settings, self.tool, self.work = settings, tool, Path(work)
         self.work.mkdir(parents=True, exist_ok=True)
         self.species_names = list(species_names)
@@ -149,6 +156,14 @@ class Protocol:
             sim = type(sim).load_checkpoint(self.work / f"stage_{self.progress['done'][-1]}.nc")
         self.run = self._press_run(sim)
         self.run.recorder.rows = list(self.progress["rows"])
+
+    def snapshot(self, name: str, sim) -> None:
+        """Write ``snapshot_<name>.nc`` (``dem.press.snapshots.snapshot``) atomically."""
+        ds = snapshot(sim, self.cluster, solid_volume=self.recorder_args["solid_volume"])
+        path = self.work / f"snapshot_{name}.nc"
+        tmp = path.with_suffix(f".tmp{os.getpid()}")
+        ds.to_netcdf(tmp)
+        os.replace(tmp, path)
 
     def _press_run(self, sim) -> PressRun:
         rec = PressRecorder(sim, self.tool, self.species_names, **self.recorder_args)
@@ -167,11 +182,16 @@ class Protocol:
         done = self.progress["done"]
         try:
             if "fill" not in done:
-                self._done("fill", settle(run, s.fill_energy_ratio, s.fill_max_time) if s.fill else {})
+                res = settle(run, s.fill_energy_ratio, s.fill_max_time) if s.fill else {}
+                self.snapshot("filled", run.sim)
+                self._done("fill", res)
             if "compaction" not in done:
-                self._done("compaction", self._compact())
+                res = self._compact()
+                self.snapshot("peak", run.sim)
+                self._done("compaction", res)
             if "tablet" not in done:
-                res = _finish_tablet(run, s, self.progress["results"]["min_thickness"], "main")
+                res = _finish_tablet(run, s, self.progress["results"]["min_thickness"], "main",
+                                     self.snapshot)  # fmt: skip
                 self._done("tablet", res)
             for p in s.branch_pressures:
                 key = f"{p:.6g}"

@@ -7,7 +7,8 @@ axial force on the die wall [N] (+z), radial die-wall force (sum of the outward 
 (solid volume of the particles between the punches / cavity volume) [1], particle-particle
 contacts, coordination number Z = 2 Nc / Np and the mechanical Z_m = (2 Nc - N1) / (Np - N0 - N1)
 without rattlers (Thornton 2000), intact bonds per species pair, kinetic energy [J] and the
-inertial number I = (v / H) d / sqrt(P / rho) of the compaction (physics.md §6.2).
+inertial number I = (v / H) d / sqrt(P / rho) of the compaction (physics.md §6.2), and the strong
+force chains (count, mean length and orientation, fraction of particles in chains).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from .snapshots import chain_summary
 from .tooling import DIE, LOWER, UPPER, Tooling
 
 STAGES = ("fill", "compaction", "unloading", "ejection", "rest", "hardness")
@@ -41,6 +43,11 @@ UNITS = {
     "intact_bonds": ("1", "intact bonds"),
     "kinetic_energy": ("J", "translational and rotational kinetic energy"),
     "inertial_number": ("1", "(|v_punch| / H) d / sqrt(P / rho_s); NaN without load"),
+    "force_chains": ("1", "strong force chains (Peters et al. 2005)"),
+    "force_chain_mean_length": ("1", "mean particles per force chain"),
+    "force_chain_mean_extent": ("m", "mean end-to-end length of the force chains"),
+    "force_chain_orientation": ("rad", "mean angle of the force chains to the z axis"),
+    "fraction_in_force_chains": ("1", "fraction of particles in force chains"),
 }
 
 
@@ -54,10 +61,13 @@ class PressRecorder:
     """Rows of micromechanics of a :class:`~dem.simulation.Simulation` in a :class:`Tooling`.
 
     ``solid_volume (n,)`` [m3]: each particle's solid volume (default 4/3 pi r^3);
-    ``mean_diameter`` [m] for the inertial number (default the mean particle diameter).
+    ``mean_diameter`` [m] for the inertial number (default the mean particle diameter);
+    ``chains``: also record the strong force chains (``dem.press.snapshots.chain_summary``).
     """
 
-    def __init__(self, sim, tooling: Tooling, species_names, solid_volume=None, mean_diameter=None):
+    def __init__(self, sim, tooling: Tooling, species_names, solid_volume=None, mean_diameter=None,
+                 chains: bool = True):  # fmt: skip
+        self.chains = chains
         self.tooling = tooling
         self.species_names = list(species_names)
         self.solid_volume = (4.0 / 3.0 * math.pi * sim.radii**3 if solid_volume is None
@@ -114,6 +124,8 @@ class PressRecorder:
         for a, c, name in self.pairs:
             row[f"intact_bonds_{name}"] = int((live & (si == a) & (sj == c)).sum())
         row["kinetic_energy"] = sim.kinetic_energy()
+        if self.chains:
+            row.update(chain_summary(sim, net, solid_volume=self.solid_volume))
         v = abs(sim.wall_velocity(UPPER)[2]) if UPPER in w else 0.0
         p = max(fu, 0.0) / t.face_area
         row["inertial_number"] = (v / gap * self.mean_diameter / math.sqrt(p / self.solid_density)

@@ -1,0 +1,118 @@
+"""One netCDF file per press run: the time series, one row per tablet (the main run and each
+tabletability branch), the hardness curves, the compaction stages, the snapshots (groups
+``snapshot_<name>``), parameters as coordinates on a length-1 ``run`` dimension, and the
+config text, its SHA-256 and the seed as attributes.  Every numeric variable carries CF
+``units``; the file is written under a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from ..analysis.compaction_stages import compaction_stages
+from .records import STAGES
+
+TABLET_FIELDS = {  # result key: (units, long name)
+    "max_pressure": ("Pa", "largest upper punch pressure"),
+    "min_thickness": ("m", "rim gap at the largest pressure"),
+    "release_thickness": ("m", "rim gap when the upper punch loses contact"),
+    "in_die_elastic_recovery": ("1", "(H_release - H_min) / H_min"),
+    "ejection_force": ("N", "largest lower punch force during ejection"),
+    "tablet_thickness": ("m", "overall tablet thickness after rest"),
+    "tablet_band_thickness": ("m", "band (rim) thickness after rest"),
+    "tablet_diameter": ("m", "tablet diameter after rest"),
+    "out_of_die_elastic_recovery": ("1", "(T_rest - T_min) / T_min, overall thickness"),
+    "radial_elastic_recovery": ("1", "(D_rest - D_die) / D_die"),
+    "hardness": ("N", "diametrical-compression peak force"),
+    "tensile_strength": ("Pa", "Fell-Newton (flat) or Pitt et al. (convex) tensile strength"),
+    "peak_displacement": ("m", "plate travel at the peak force"),
+}
+CURVES = {"displacement": "m", "force": "N", "intact_bonds": "1"}
+
+
+def _tablets(progress: dict) -> list[tuple[str, dict]]:
+    rows = [("main", progress["results"])]
+    for key, res in sorted(progress["branches"].items(), key=lambda kv: float(kv[0])):
+        rows.append((f"branch {key} Pa", res))
+    return rows
+
+
+def _stages(progress: dict) -> dict:
+    rows = [r for r in progress["rows"] if r["stage"] == STAGES.index("compaction")]
+    if len(rows) < 12:
+        return {}
+    t = np.array([r["time"] for r in rows])
+    p = np.array([r["upper_punch_pressure"] for r in rows])
+    phi = np.array([r["solid_fraction"] for r in rows])
+    nb = np.array([r["intact_bonds"] for r in rows], float)
+    st = compaction_stages(t, p, phi, nb if nb[0] > 0 else None)
+    return {"rearrangement_end_time": (st.rearrangement_end_time, "s", "end of rearrangement"),
+            "breakage_end_time": (st.breakage_end_time, "s", f"end of cluster breakage ({st.method})"),
+            "loading_end_time": (st.loading_end_time, "s", "peak of the loading")}  # fmt: skip
+
+
+def press_dataset(progress: dict, parameters: dict | None = None, attrs: dict | None = None) -> xr.Dataset:
+    """The run's dataset from a :class:`~dem.press.protocol.Protocol` progress dict.
+
+    ``parameters``: ``{name: (value, units)}`` stored as coordinates on the ``run`` dimension.
+    """
+    data = {}
+    rows = progress["rows"]
+    if rows:
+        from .records import UNITS
+
+        for key in rows[0]:
+            vals = np.array([r.get(key, math.nan) for r in rows])
+            units, long = UNITS.get(key, ("1", "intact bonds between species " + key[len("intact_bonds_"):]))
+            data[key] = (("record",), vals, {"units": units, "long_name": long})
+    tablets = _tablets(progress)
+    for key, (units, long) in TABLET_FIELDS.items():
+        vals = np.array([float(res.get(key, math.nan)) for _, res in tablets])
+        data[key] = (("tablet",), vals, {"units": units, "long_name": long})
+    n = max((len(res.get("hardness_curve", {}).get("force", [])) for _, res in tablets), default=0)
+    for key, units in CURVES.items():
+        arr = np.full((len(tablets), n), math.nan)
+        for k, (_, res) in enumerate(tablets):
+            v = res.get("hardness_curve", {}).get(key, [])
+            arr[k, : len(v)] = v
+        data[f"hardness_{key}"] = (("tablet", "hardness_sample"), arr,
+                                   {"units": units, "long_name": f"hardness test {key}"})  # fmt: skip
+    for key, (value, units, long) in _stages(progress).items():
+        data[key] = ((), value, {"units": units, "long_name": long})
+    coords = {"tablet": [name for name, _ in tablets]}
+    for name, (value, units) in (parameters or {}).items():
+        coords[name] = (("run",), [value], {"units": units})
+    errors = [res["hardness_error"] for _, res in tablets if "hardness_error" in res]
+    ds = xr.Dataset(data, coords=coords, attrs={
+        "title": "TabletDEM press run", "Conventions": "CF-1.8", "stages": " ".join(STAGES),
+        "warnings": json.dumps(progress.get("warnings", []) + errors), **(attrs or {})})  # fmt: skip
+    return ds
+
+
+def write_press_run(path, ds: xr.Dataset, work) -> Path:
+    """Write ``ds`` and the snapshots of ``work`` (groups ``snapshot_<name>``) atomically."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        ds.to_netcdf(tmp)
+        for snap in sorted(Path(work).glob("snapshot_*.nc")):
+            with xr.open_dataset(snap) as s:
+                s.load().to_netcdf(tmp, mode="a", group=snap.stem)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def read_snapshot(path, name: str) -> xr.Dataset:
+    """Snapshot ``name`` (e.g. ``"peak"``) of a press run file."""
+    with xr.open_dataset(path, group=f"snapshot_{name}") as ds:
+        return ds.load()
