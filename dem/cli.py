@@ -6,6 +6,7 @@
                        [--resume PATH] [--quiet]
     tabletdem check CONFIG          # validate only and print the cost estimate
     tabletdem inspect RUN.nc
+    tabletdem press CONFIG -o RUN.nc [--work DIR] [--threads N]   # the press protocol
 
 Exit codes: 0 success, 1 the simulation stopped (unstable), 2 a config or usage error (one line
 on stderr, no traceback), 130 interrupted.
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cli_press
 from .config import ConfigError, RunConfig, build_simulation, load_config
 
 __all__ = ["main"]
@@ -188,6 +190,7 @@ def parser() -> argparse.ArgumentParser:
     i = sub.add_parser("inspect", help="print a summary of a run file")
     i.add_argument("run", metavar="RUN.nc")
     i.set_defaults(func=inspect)
+    cli_press.add_parser(sub, _positive_int)
     return p
 
 

@@ -28,6 +28,9 @@ interactions      list of pair overrides ``{pair: [a, b], <field>:          []
                   ...}``; unlisted fields: mean of the two species
 particles         one generator block or a list of them (below)             required
 geometry          list of wall blocks (below)                               []
+press             a press run: tooling, scaling and protocol stages         none
+                  (:mod:`dem.config_press`); replaces geometry and the
+                  run length
 ================  ========================================================  ==============
 
 Species (and wall ``material``) block
@@ -121,6 +124,7 @@ from .config_geometry import (  # noqa: F401
     _z_of,
 )
 from .config_particles import GENERATOR_KEYS, _particles  # noqa: F401
+from .config_press import PressSpec, check_fill, press_block, scale_masses
 from .config_species import (  # noqa: F401
     EEPA_ONLY,
     INTERACTION_FIELDS,
@@ -139,7 +143,7 @@ NORMAL_MODELS = ("hertz", "eepa")
 ROLLING_MODELS = ("none", "constant_torque", "elastic_plastic")
 TOP_KEYS = (
     "seed", "threads", "time_step", "duration", "steps", "output_interval", "gravity", "skin",
-    "contact", "numerics", "species", "interactions", "particles", "geometry",
+    "contact", "numerics", "species", "interactions", "particles", "geometry", "press",
 )  # fmt: skip
 
 
@@ -180,6 +184,7 @@ class RunConfig:
     wall_paths: dict = field(default_factory=dict)
     bonds: BondSpec | None = None
     bond_time_step: float = math.inf
+    press: PressSpec | None = None
 
     @property
     def species_names(self) -> list[str]:
@@ -245,9 +250,21 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
     check_interval = nb.integer("check_interval", 50, lo=1)
 
     mats = _species(top, models)
+    press = None
+    if top.has("press"):
+        for key in ("geometry", "duration", "steps", "output_interval"):
+            if top.has(key):
+                raise ConfigError(f"field '{key}' is not used in a press run (the press block sets "
+                                  "the tooling, the stages and press.record_interval); remove it",
+                                  key)  # fmt: skip
+        press = press_block(top.raw("press"), mats, models)
+        mats = scale_masses(mats, press.mass_scaling)
     overrides = _pair_overrides(top, mats, models)
-    walls, paths = _walls(top, mats, models)
+    walls, paths = _walls(top, mats, models) if press is None else ([], {})
     x, r, s, owner, bonds = _particles(top, mats, np.random.default_rng(seed), base_dir)
+    if press is not None:
+        walls = press.tooling.walls(check_fill(x, r, press.tooling))
+        paths = {w.name: "press.tooling" for w in walls}
 
     rho = np.array([m.density for m in mats])[s]
     g = np.array([m.shear_modulus for m in mats])[s]
@@ -259,10 +276,14 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
         dt = fb.number("fraction_of_rayleigh", rng=(0.0, 1.0, False, True)) * t_r
     else:
         dt = top.quantity("time_step", "time", rng=(0.0, INF, False, False), unit="s")
-    if top.has("duration") == top.has("steps"):
+    if press is not None:
+        pass
+    elif top.has("duration") == top.has("steps"):
         raise ConfigError("give exactly one of 'duration' (time > 0 s, e.g. '0.01 s') or 'steps' "
                           "(int >= 1)", "duration")
-    if top.has("steps"):
+    if press is not None:
+        n_steps = 1
+    elif top.has("steps"):
         n_steps = top.integer("steps", lo=1)
     else:
         duration = top.quantity("duration", "time", rng=(0.0, INF, False, False), unit="s")
@@ -289,7 +310,7 @@ def _build(raw, base_dir: Path, text: str) -> RunConfig:
         record_every=record_every, gravity=tuple(float(v) for v in gravity), skin=skin,
         normal_model=models[0], rolling_model=models[1], max_overlap_fraction=frac,
         check_interval=check_interval, rayleigh_time_step=t_r, wall_paths=paths, bonds=bonds,
-        bond_time_step=t_bond,
+        bond_time_step=t_bond, press=press,
     )
 
 

@@ -26,10 +26,14 @@ gap_tolerance            bond pairs with surface gap below it, length in    0.1 
                          [0, mean primary radius]                           primary radius
 seed                     int >= 0; cluster k is built with seed + k         drawn from the
                                                                             run's seed
-centers                  list of [x, y, z] lengths, one cluster each        one of the two
-lattice                  ``{count: [nx, ny, nz], spacing: length or 3,      one of the two
+centers                  list of [x, y, z] lengths, one cluster each        one of the three
+lattice                  ``{count: [nx, ny, nz], spacing: length or 3,      one of the three
                          origin: [x, y, z] (default 0)}``: centres at
                          origin + (i sx, j sy, k sz)
+random                   ``{count, cylinder_radius, z_min, z_max,          one of the three
+                         center: [x, y]}``: clusters at random, their
+                         bounding spheres apart, in random orientations
+                         (die filling); reproducible from ``seed``
 bonds                    mapping (below)                                    required
 =======================  =================================================  ===============
 
@@ -59,13 +63,14 @@ from .units import ConfigError, parse_quantity
 CLUSTER_KEYS = (
     "species", "shape", "outer_size", "aspect_ratio", "angle", "primary_radius",
     "primary_radius_min", "primary_radius_max", "target_solid_fraction", "gap_tolerance", "seed",
-    "centers", "lattice", "bonds",
+    "centers", "lattice", "random", "bonds",
 )  # fmt: skip
 BOND_KEYS = (
     "normal_stiffness", "shear_stiffness", "critical_normal_stress", "critical_shear_stress",
     "radius_multiplier", "damping_ratio", "weibull_modulus",
 )  # fmt: skip
 LATTICE_KEYS = ("count", "spacing", "origin")
+RANDOM_KEYS = ("count", "cylinder_radius", "z_min", "z_max", "center")
 _POS = (0.0, INF, False, False)
 
 
@@ -140,12 +145,43 @@ def _point(value, path):
     return np.array([parse_quantity(v, "length", f"{path}[{k}]") for k, v in enumerate(value)])
 
 
+def _random_placement(blk: _Block):
+    """``random: {count, cylinder_radius, z_min, z_max, center}``: (count, cylinder radius [m],
+    z range [m], axis (x, y) [m])."""
+    rb = _Block(blk.raw("random"), blk.sub("random"), RANDOM_KEYS)
+    count = rb.integer("count", lo=1)
+    radius = rb.quantity("cylinder_radius", "length", rng=_POS, unit="m")
+    z_min = rb.quantity("z_min", "length", unit="m")
+    z_max = rb.quantity("z_max", "length", rng=(z_min, INF, False, False), unit="m")
+    center = rb.vector("center", "length", n=2, default=(0.0, 0.0))
+    return count, radius, (z_min, z_max), np.array([center[0], center[1], 0.0]), rb
+
+
+def _place_random(clusters, placement, seed, blk):
+    """Random non-overlapping centres (bounding spheres) and random orientations (uniform on
+    SO(3)) of built clusters in the placement cylinder; returns the turned primary offsets and
+    centres."""
+    from scipy.spatial.transform import Rotation
+
+    from .press.filling import place_spheres
+
+    count, radius, (z_min, z_max), axis, rb = placement
+    bound = np.array([float(np.max(np.linalg.norm(c.positions, axis=1) + c.radii)) for c in clusters])
+    try:
+        centres = place_spheres(np.random.default_rng([seed, count]), bound, radius, z_min, z_max) + axis
+    except ValueError as err:
+        raise ConfigError(f"'{rb.path}': {err}", rb.path) from None
+    turned = [c.positions @ Rotation.random(random_state=np.random.default_rng([seed, k, 1])).as_matrix().T
+              for k, c in enumerate(clusters)]  # fmt: skip
+    return turned, centres
+
+
 def _centres(blk: _Block):
     """(k, 3) cluster centres [m] and the field path of each (for messages)."""
     if blk.has("centers") == blk.has("lattice"):
-        raise ConfigError(f"'{blk.path}' needs exactly one of 'centers' (a list of [x, y, z]) "
-                          "or 'lattice' ({count: [nx, ny, nz], spacing, origin})",
-                          blk.sub("centers"))  # fmt: skip
+        raise ConfigError(f"'{blk.path}' needs exactly one of 'centers' (a list of [x, y, z]), "
+                          "'lattice' ({count: [nx, ny, nz], spacing, origin}) or 'random' "
+                          "({count, cylinder_radius, z_min, z_max})", blk.sub("centers"))  # fmt: skip
     if blk.has("centers"):
         items = blk.items("centers")
         if not items:
@@ -207,21 +243,35 @@ def _clusters(blk: _Block, fractions: dict, rng: np.random.Generator):
     seed = blk.integer("seed", None, lo=0)
     seed = int(rng.integers(2**31)) if seed is None else seed
     params = _bond_params(blk)
-    centres, where = _centres(blk)
+    placement = None
+    if blk.has("random"):
+        if blk.has("centers") or blk.has("lattice"):
+            raise ConfigError(f"'{blk.path}': give one of 'centers', 'lattice' and 'random'",
+                              blk.sub("random"))  # fmt: skip
+        placement = _random_placement(blk)
+        where = [f"{blk.sub('random')} cluster {k}" for k in range(placement[0])]
+    else:
+        centres, where = _centres(blk)
     tags = list(fractions)
     share = np.array([fractions[t] for t in tags], float)
+    built = []
+    for k in range(len(where)):
+        try:
+            built.append(build_cluster(outer.kind, outer.size, radius, phi, gap, tags, share / share.sum(),
+                                       seed + k, outer.aspect_ratio, outer.angle))  # fmt: skip
+        except ValueError as err:
+            raise ConfigError(f"'{blk.path}' ({where[k]}): {err}", blk.path) from None
+    if placement is not None:
+        offsets, centres = _place_random(built, placement, seed, blk)
+    else:
+        offsets = [c.positions for c in built]
     pos, rad, spc, cid, bi, bj = [], [], [], [], [], []
     cols = {k: [] for k in ("normal_stiffness", "shear_stiffness", "sigma_c", "tau_c",
                             "radius_multiplier", "damping_ratio")}  # fmt: skip
     start = 0
-    for k, centre in enumerate(centres):
-        try:
-            c = build_cluster(outer.kind, outer.size, radius, phi, gap, tags, share / share.sum(),
-                              seed + k, outer.aspect_ratio, outer.angle)  # fmt: skip
-        except ValueError as err:
-            raise ConfigError(f"'{blk.path}' ({where[k]}): {err}", blk.path) from None
+    for k, (c, centre) in enumerate(zip(built, centres, strict=True)):
         m = len(c.bonds)
-        pos.append(c.positions + centre)
+        pos.append(offsets[k] + centre)
         rad.append(c.radii)
         spc.append(c.material)
         cid.append(np.full(len(c.radii), k, np.int64))

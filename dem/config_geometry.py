@@ -68,6 +68,23 @@ def _motion(data, path, wall_type, facing):
     return Prescribed(segs)
 
 
+def wall_interactions(blk: _Block, key: str, mats, models) -> dict:
+    """``{species | '*': {fields}}`` of a wall block: species name -> Interaction (unlisted
+    fields: the species' own values)."""
+    names = [m.name for m in mats]
+    inter = {}
+    raw_int = blk.raw(key, {})
+    ib = _Block(raw_int, blk.sub(key), names + ["*"])
+    star = raw_int.get("*", {})
+    for s, m in enumerate(mats):
+        it, _ = _interaction(star, ib.sub("*"), m.interaction, models)
+        if m.name in raw_int:
+            it, _ = _interaction(raw_int[m.name], ib.sub(m.name), it, models)
+        if "*" in raw_int or m.name in raw_int:
+            inter[names[s]] = it
+    return inter
+
+
 def _walls(top: _Block, mats, models):
     names = [m.name for m in mats]
     walls, paths = [], {}
@@ -87,16 +104,7 @@ def _walls(top: _Block, mats, models):
             material = mats[_species_ref(mat, blk.sub("material"), names)]
         else:
             material = _material(mat, blk.sub("material"), name, models, with_interaction=False)
-        inter = {}
-        raw_int = blk.raw("interactions", {})
-        ib = _Block(raw_int, blk.sub("interactions"), names + ["*"])
-        star = raw_int.get("*", {})
-        for s, m in enumerate(mats):
-            it, _ = _interaction(star, ib.sub("*"), m.interaction, models)
-            if m.name in raw_int:
-                it, _ = _interaction(raw_int[m.name], ib.sub(m.name), it, models)
-            if "*" in raw_int or m.name in raw_int:
-                inter[names[s]] = it
+        inter = wall_interactions(blk, "interactions", mats, models)
         length = "length"
         common = dict(name=name, material=material, interactions=inter)
         if wtype == "plane":

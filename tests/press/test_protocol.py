@@ -1,0 +1,151 @@
+"""The press protocol from a config: a tiny bonded-granule run end to end, resume, the run
+dataset, and press-block validation."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from dem.config import ConfigError, build_simulation, config_from_dict
+from dem.press.dataset import press_dataset, read_snapshot, write_press_run
+from dem.press.protocol import Protocol
+
+TINY = yaml.safe_load("""
+seed: 3
+time_step: 8e-7 s
+gravity: 9.81 m/s2
+contact: {normal: eepa, rolling: constant_torque}
+numerics: {max_overlap_fraction: 0.5}
+species:
+  - name: pgs
+    density: 1500 kg/m3
+    shear_modulus: 1e7 Pa
+    poisson_ratio: 0.257
+    interaction: {restitution: 0.1, static_friction: 0.165, rolling_friction: 0.208,
+                  pull_off_force: -2.3e-5 N, plasticity_ratio: 0.8}
+particles:
+  - generator: clusters
+    species: pgs
+    outer_size: 0.12 mm
+    primary_radius: 25 um
+    target_solid_fraction: 0.45
+    random: {count: 6, cylinder_radius: 0.35 mm, z_min: 0 mm, z_max: 0.9 mm}
+    bonds: {normal_stiffness: 2.42e9 N/m3, shear_stiffness: 7.95e9 N/m3,
+            critical_normal_stress: 3 kPa, critical_shear_stress: 10 kPa, damping_ratio: 0.1}
+press:
+  mass_scaling: 100
+  tooling:
+    diameter: 0.7 mm
+    die_height: 1 mm
+    interactions: {"*": {static_friction: 0.3, pull_off_force: -2.5e-6 N}}
+  fill: {max_time: 0.2 s}
+  compaction: {speed: 0.05 m/s, target_pressure: 0.2 MPa, branch_pressures: [0.1 MPa]}
+  ejection: {speed: 0.2 m/s}
+  rest: {time: 0.2 ms}
+  hardness: {plate_speed: 0.05 m/s}
+  record_interval: 0.2 ms
+  check_every: 25
+""")
+
+
+def protocol(work, raw=TINY):
+    cfg = config_from_dict(copy.deepcopy(raw))
+    sim = build_simulation(cfg)
+    settings = cfg.press.settings_for(cfg.time_step)
+    return cfg, Protocol(sim, cfg.press.tooling, settings, cfg.species_names, work, cluster=cfg.bonds.cluster)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    work = tmp_path_factory.mktemp("tiny")
+    cfg, proto = protocol(work)
+    with pytest.warns(UserWarning, match="inertial number"):
+        progress = proto.execute()
+    return cfg, work, progress
+
+
+def test_every_stage_ran_and_the_tablets_are_measured(tiny_run):
+    cfg, work, prog = tiny_run
+    assert prog["done"] == ["fill", "compaction", "tablet"]
+    res = prog["results"]
+    assert res["max_pressure"] >= 0.2e6 and res["ejection_force"] > 0
+    assert res["hardness"] > 0 and res["tensile_strength"] > 0
+    branch = prog["branches"]["100000"]
+    assert 0.1e6 <= branch["max_pressure"] < res["max_pressure"]
+    stages = {r["stage"] for r in prog["rows"]}
+    assert stages == {0, 1, 2, 3, 4}  # fill, compaction, unloading, ejection, rest
+
+
+def test_run_file_has_units_tablets_parameters_and_snapshots(tiny_run, tmp_path):
+    cfg, work, prog = tiny_run
+    from dem.cli_press import run_parameters
+
+    ds = press_dataset(prog, run_parameters(cfg), {"seed": cfg.seed, "config": cfg.text})
+    path = write_press_run(tmp_path / "run.nc", ds, work)
+    import xarray as xr
+
+    with xr.open_dataset(path) as f:
+        for name, var in f.variables.items():
+            if var.dtype.kind in "fiu" and name != "run":
+                assert "units" in var.attrs, name
+        assert list(f["tablet"].values) == ["main", "branch 100000 Pa"]
+        assert f["pgs_shear_modulus"].dims == ("run",) and f.sizes["run"] == 1
+        assert f.attrs["seed"] == 3
+    snap = read_snapshot(path, "peak")
+    assert snap.sizes["particle"] == cfg.n_particles
+    assert snap["sigma_1"].attrs["units"] == "Pa"
+
+
+def test_mass_is_conserved_through_every_stage(tiny_run):
+    cfg, work, prog = tiny_run
+    from dem.simulation import Simulation
+
+    for stage in prog["done"]:
+        sim = Simulation.load_checkpoint(work / f"stage_{stage}.nc")
+        assert sim.n == cfg.n_particles
+        assert sim.masses.sum() == pytest.approx(float((cfg.materials[0].density * 4 / 3 * np.pi
+                                                         * cfg.radii**3).sum()), rel=1e-12)  # fmt: skip
+
+
+def test_rerun_resumes_from_the_last_finished_stage(tiny_run, tmp_path):
+    """Dropping the last stage from the progress file makes a rerun redo exactly that stage
+    from its checkpoint: the same hardness, bitwise."""
+    cfg, work, prog = tiny_run
+    import shutil
+
+    again = tmp_path / "again"
+    shutil.copytree(work, again)
+    p = json.loads((again / "progress.json").read_text())
+    p["done"] = p["done"][:2]
+    main = p["results"]
+    for key in ("hardness", "tensile_strength", "ejection_force"):
+        main.pop(key)
+    (again / "progress.json").write_text(json.dumps(p))
+    _, proto = protocol(again)
+    assert proto.progress["done"] == ["fill", "compaction"]
+    redo = proto.execute()
+    for key in ("hardness", "tensile_strength", "ejection_force"):
+        assert redo["results"][key] == prog["results"][key]
+
+
+@pytest.mark.parametrize("edit, field", [
+    (lambda r: r["press"]["compaction"].update(target_thickness="0.1 mm"), "press.compaction"),
+    (lambda r: r["press"]["compaction"].update(target_pressure="-1 MPa"), "press.compaction.target_pressure"),
+    (lambda r: r["press"]["compaction"].update(branch_pressures=["0.3 MPa"]),
+     "press.compaction.branch_pressures"),
+    (lambda r: r["press"]["tooling"].update(cup_radius="0.1 mm"), "press.tooling.cup_radius"),
+    (lambda r: r["press"]["hardness"].update(break_drop=1.5), "press.hardness.break_drop"),
+    (lambda r: r["press"].update(mass_scaling=0.5), "press.mass_scaling"),
+    (lambda r: r.update(duration="1 ms"), "duration"),
+    (lambda r: r["press"]["tooling"].update(diameter="0.5 mm"), "particles"),
+])  # fmt: skip
+def test_bad_press_settings_are_named(edit, field):
+    raw = copy.deepcopy(TINY)
+    edit(raw)
+    with pytest.raises(ConfigError) as err:
+        config_from_dict(raw, source="tiny.yaml")
+    assert "tiny.yaml" in str(err.value) and field in str(err.value)
