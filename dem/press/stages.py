@@ -154,10 +154,12 @@ def compact(run: PressRun, speed: float, target_thickness: float | None = None,
 
 def unload(run: PressRun, speed: float, max_travel: float | None = None) -> dict:
     """Lift the upper punch at ``speed`` [m s-1] until it has no contact left; the rim gap then
-    gives the in-die elastic recovery ``(H_release - H_min) / H_min``."""
+    gives the in-die elastic recovery ``(H_release - H_min) / H_min``.  ``max_travel`` [m]
+    (default half the overall tablet thickness plus two particle radii) before giving up."""
     sim = run.sim
     h_min = run.gap()
-    max_travel = float(max_travel or 0.5 * h_min)
+    default = 0.5 * (h_min + 2.0 * run.tooling.cup_depth) + 2.0 * float(sim.radii.max())
+    max_travel = float(max_travel or default)
     run.move(UPPER, speed)
     up = run.sim.wall_names.index(UPPER)
     nw = len(sim.walls)

@@ -149,3 +149,39 @@ def test_bad_press_settings_are_named(edit, field):
     with pytest.raises(ConfigError) as err:
         config_from_dict(raw, source="tiny.yaml")
     assert "tiny.yaml" in str(err.value) and field in str(err.value)
+
+
+def test_tablet_that_never_breaks_is_reported_and_the_rest_kept(tmp_path):
+    """A plate travel far too short to break the tablet: the hardness stage reports it (with
+    the force curve so far) and every other result of the run is kept."""
+    raw = copy.deepcopy(TINY)
+    raw["press"]["compaction"]["branch_pressures"] = []
+    raw["press"]["hardness"]["max_travel"] = "0.5 um"
+    _, proto = protocol(tmp_path, raw)
+    with pytest.warns(UserWarning):
+        prog = proto.execute()
+    res = prog["results"]
+    assert "did not break within 5e-07 m" in res["hardness_error"]
+    assert len(res["hardness_curve"]["force"]) > 0 and "hardness" not in res
+    assert res["ejection_force"] > 0 and res["max_pressure"] >= 0.2e6
+    ds = press_dataset(prog)
+    assert "did not break" in ds.attrs["warnings"] and np.isnan(ds["hardness"].values[0])
+
+
+def test_convex_tablet_uses_the_pitt_formula(tmp_path):
+    """Concave cups (convex tablet): the band thickness is the overall thickness less two cup
+    depths and the tensile strength is Pitt et al.'s with the measured dimensions."""
+    from dem.analysis.tablet_strength import pitt_tensile_strength
+
+    raw = copy.deepcopy(TINY)
+    raw["press"]["compaction"]["branch_pressures"] = []
+    raw["press"]["tooling"]["cup_radius"] = "0.9 mm"
+    cfg, proto = protocol(tmp_path, raw)
+    h = cfg.press.tooling.cup_depth
+    assert h == pytest.approx(0.9e-3 - np.sqrt(0.9e-3**2 - 0.35e-3**2), rel=1e-12)
+    with pytest.warns(UserWarning):
+        res = proto.execute()["results"]
+    assert res["tablet_band_thickness"] == pytest.approx(res["tablet_thickness"] - 2 * h, rel=1e-12)
+    expect = pitt_tensile_strength(res["hardness"], res["tablet_diameter"], res["tablet_thickness"],
+                                   res["tablet_band_thickness"])  # fmt: skip
+    assert res["tensile_strength"] == pytest.approx(expect, rel=1e-12)
