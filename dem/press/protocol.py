@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -170,6 +171,9 @@ class Protocol:
         return PressRun(sim, self.tool, rec, self.settings.record_every, self.settings.check_every)
 
     def _done(self, stage: str, results: dict) -> None:
+        now = time.perf_counter()
+        self.progress.setdefault("wall_time", {})[stage] = now - self._clock
+        self._clock = now
         self.progress["results"].update(results)
         self.progress["done"].append(stage)
         self.progress["rows"] = self.run.recorder.rows
@@ -180,6 +184,7 @@ class Protocol:
         """Run the remaining stages; returns the progress dict (results, branches, rows)."""
         s, run = self.settings, self.run
         done = self.progress["done"]
+        self._clock = time.perf_counter()
         try:
             if "fill" not in done:
                 res = settle(run, s.fill_energy_ratio, s.fill_max_time) if s.fill else {}
@@ -197,6 +202,9 @@ class Protocol:
                 key = f"{p:.6g}"
                 if key not in self.progress["branches"]:
                     self.progress["branches"][key] = self._branch(p)
+                    now = time.perf_counter()
+                    self.progress.setdefault("wall_time", {})[f"branch {key}"] = now - self._clock
+                    self._clock = now
                     _write_json(self.work / "progress.json", self.progress)
         finally:
             self.progress["rows"] = run.recorder.rows
