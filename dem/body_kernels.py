@@ -47,6 +47,14 @@ def rotation_matrix(qw, qx, qy, qz):
 
 
 @kernel
+def turned_offset(r, offsets, k):
+    """R p_k: member ``k``'s offset turned to the world frame (``r`` from :func:`rotation_matrix`)."""
+    px, py, pz = offsets[k, 0], offsets[k, 1], offsets[k, 2]
+    return (r[0] * px + r[1] * py + r[2] * pz, r[3] * px + r[4] * py + r[5] * pz,
+            r[6] * px + r[7] * py + r[8] * pz)  # fmt: skip
+
+
+@kernel
 def free_rotation(q, b, lx, ly, lz, moments, dt):
     """Rotate body ``b``'s quaternion ``q[b]`` over ``dt`` [s] as a free rigid body with world
     angular momentum (lx, ly, lz) [kg m2 s-1] and principal moments ``moments[b]`` (the
@@ -94,10 +102,7 @@ def place_members(b, member_start, offsets, bpos, bvel, q, ang, moments, pos, ve
     wx, wy, wz = world_angular_velocity(q, ang, moments, b)
     exceed = 0
     for k in range(member_start[b], member_start[b + 1]):
-        px, py, pz = offsets[k, 0], offsets[k, 1], offsets[k, 2]
-        rx = r[0] * px + r[1] * py + r[2] * pz
-        ry = r[3] * px + r[4] * py + r[5] * pz
-        rz = r[6] * px + r[7] * py + r[8] * pz
+        rx, ry, rz = turned_offset(r, offsets, k)
         pos[k, 0] = bpos[b, 0] + rx
         pos[k, 1] = bpos[b, 1] + ry
         pos[k, 2] = bpos[b, 2] + rz
@@ -166,10 +171,7 @@ def bodies_finish(bodies, pos, vel, omega, force, torque, gravity, kick_dt, dt, 
         ty = 0.0
         tz = 0.0
         for k in range(member_start[b], member_start[b + 1]):
-            px, py, pz = offsets[k, 0], offsets[k, 1], offsets[k, 2]
-            rx = r[0] * px + r[1] * py + r[2] * pz
-            ry = r[3] * px + r[4] * py + r[5] * pz
-            rz = r[6] * px + r[7] * py + r[8] * pz
+            rx, ry, rz = turned_offset(r, offsets, k)
             gx, gy, gz = force[k, 0], force[k, 1], force[k, 2]
             fx += gx
             fy += gy

@@ -166,3 +166,4 @@ def helpers():
         hertz_dmax=hertz_dmax, hertz_energy=hertz_energy, resting_overlap=resting_overlap,
         box_walls=box_walls,
     )  # fmt: skip
+

@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 import pytest
+from crushing import crush_until_broken
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -76,11 +77,7 @@ def crush(strength_factor: float, shape: str = "cube", strain: float = STRAIN) -
                      check_interval=200, max_overlap_fraction=0.5)  # fmt: skip
     n_steps = int(strain * height / SPEED / dt)
     every = max(1, n_steps // 500)
-    while sim.step < n_steps:  # stop once crushed: load collapsed after the peak, bonds broken
-        sim.run(min(50 * every, n_steps - sim.step), record_every=every)
-        f = sim.history()["wall_force"][:, 1, 2]
-        if f[-1] < 0.1 * f.max() and sim.bonds.intact.sum() < 0.8 * bonds.n_bonds:
-            break
+    crush_until_broken(sim, n_steps, every, bonds.n_bonds)  # stop once crushed
     h = sim.history()
     on = sim.bonds.intact != 0
     graph = coo_matrix((np.ones(on.sum()), (sim.bonds.i[on], sim.bonds.j[on])), shape=(n, n))

@@ -11,6 +11,7 @@ import functools
 
 import numpy as np
 import pytest
+from crushing import crush_until_broken
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -56,11 +57,7 @@ def crush(strength_factor: float) -> dict:
     assert np.allclose(sim.positions, x, rtol=0, atol=1e-12 * R)
     n_steps = int(0.08 * (z_hi - z_lo) / SPEED / dt)
     every = max(1, n_steps // 400)
-    while sim.step < n_steps:
-        sim.run(min(50 * every, n_steps - sim.step), record_every=every)
-        f = sim.history()["wall_force"][:, 1, 2]
-        if f[-1] < 0.1 * f.max() and sim.bonds.intact.sum() < 0.8 * bonds.n_bonds:
-            break
+    crush_until_broken(sim, n_steps, every, bonds.n_bonds)  # stop once crushed
     h = sim.history()
     on = sim.bonds.intact != 0
     nb = bodies.n_bodies
