@@ -32,6 +32,7 @@ TABLET_FIELDS = {  # result key: (units, long name)
     "hardness": ("N", "diametrical-compression peak force"),
     "tensile_strength": ("Pa", "Fell-Newton (flat) or Pitt et al. (convex) tensile strength"),
     "peak_displacement": ("m", "plate travel at the peak force"),
+    "crack_span": ("1", "fraction of the loaded diameter crossed by bonds broken in the hardness test"),
 }
 CURVES = {"displacement": "m", "force": "N", "intact_bonds": "1"}
 

@@ -5,14 +5,16 @@ a fixed lower plate; the upper plate comes down at a constant speed until the ta
 plate force drops by ``drop_fraction`` of its peak and stays down over ``min_drop_span`` of
 plate travel (``dem.analysis.break_detection.detect_break``).
 Hardness is the peak force; the tensile strength follows Fell & Newton (flat faces) or Pitt et
-al. (convex faces) with the tablet's measured diameter, overall and band thickness.
+al. (convex faces) with the tablet's measured diameter, overall and band thickness.  The crack
+span (fraction of the loaded diameter crossed by bonds broken in the test, within 0.1 D of the
+loading plane) tells a central tensile crack (near 1) from local crushing at the plates.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..analysis.break_detection import detect_break
+from ..analysis.break_detection import crack_span_fraction, detect_break
 from ..analysis.tablet_strength import fell_newton_tensile_strength, pitt_tensile_strength
 from ..transform import transformed_copy
 from ..walls import Plane, Prescribed
@@ -55,6 +57,7 @@ def hardness_test(sim, tool: Tooling, plate_speed: float, max_travel: float | No
     travel = float(max_travel if max_travel is not None else 0.5 * ext["diameter"])
     span = float(min_drop_span if min_drop_span is not None else 0.01 * ext["diameter"])
     z0 = float(test.wall_position(UPPER_PLATE)[2])
+    start_step = test.step
     times, disp, force, bonds = [], [], [], []
     while True:
         test.run(sample_every)
@@ -73,11 +76,15 @@ def hardness_test(sim, tool: Tooling, plate_speed: float, max_travel: float | No
             err.curve = {"time": np.array(times), "displacement": np.array(disp), "force": np.array(force)}
             raise err
     f_peak = brk.peak_force
+    b = test.bonds
+    new_breaks = (b.intact == 0) & (b.break_step > start_step)
+    crack = crack_span_fraction(b.break_pos[new_breaks], (0.0, 0.0, 0.0), ext["diameter"], (0, 0, 1),
+                                (1, 0, 0), 0.1 * ext["diameter"], 2.0 * float(sim.radii.mean()))  # fmt: skip
     if tool.cup_depth > 0:
         sigma = pitt_tensile_strength(f_peak, ext["diameter"], ext["thickness"], ext["band_thickness"])
     else:
         sigma = fell_newton_tensile_strength(f_peak, ext["diameter"], ext["thickness"])
     return {"time": np.array(times), "displacement": np.array(disp), "force": np.array(force),
             "intact_bonds": np.array(bonds), "hardness": f_peak, "peak_displacement": brk.peak_position,
-            "tensile_strength": sigma, "simulation": test,
+            "tensile_strength": sigma, "crack_span": crack, "simulation": test,
             **{f"tablet_{a}": v for a, v in ext.items()}}  # fmt: skip

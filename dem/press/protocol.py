@@ -132,7 +132,7 @@ def _finish_tablet(run: PressRun, s: ProtocolSettings, h_min: float, label: str,
             curve = getattr(err, "curve", {})
             out["hardness_curve"] = {k: np.asarray(v).tolist() for k, v in curve.items()}
             return out
-        out.update({k: h[k] for k in ("hardness", "tensile_strength", "peak_displacement")})
+        out.update({k: h[k] for k in ("hardness", "tensile_strength", "peak_displacement", "crack_span")})
         if snap is not None:
             snap("broken", h["simulation"])
         out["hardness_curve"] = {k: h[k].tolist() for k in ("time", "displacement", "force", "intact_bonds")}
@@ -160,7 +160,9 @@ class Protocol:
 
     def snapshot(self, name: str, sim) -> None:
         """Write ``snapshot_<name>.nc`` (``dem.press.snapshots.snapshot``) atomically."""
-        ds = snapshot(sim, self.cluster, solid_volume=self.recorder_args["solid_volume"])
+        in_die = name != "broken"  # the hardness test turns the tablet
+        ds = snapshot(sim, self.cluster, solid_volume=self.recorder_args["solid_volume"],
+                      die_radius=self.tool.radius if in_die else None)  # fmt: skip
         path = self.work / f"snapshot_{name}.nc"
         tmp = path.with_suffix(f".tmp{os.getpid()}")
         ds.to_netcdf(tmp)

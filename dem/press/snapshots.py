@@ -5,7 +5,8 @@ Per particle: position [m], radius [m], species, cluster, velocity [m s-1], the 
 compressive principal Love-Weber stress sigma_1 [Pa] and its direction, the compressive force
 (sum of the normal forces of its compressive contacts) [N], and whether it belongs to a strong
 force chain (Peters et al. 2005, ``dem.analysis.force_chains``).  Per contact: the two
-particles and the force on i [N]; per intact bond: the two particles.
+particles and the force on i [N]; per intact bond: the two particles.  Snapshots in the die also
+hold the voxel solid-fraction map on an r-z grid.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from ..analysis.density_field import cylindrical_voxel_fraction
 from ..analysis.force_chains import find_force_chains
 from ..analysis.particle_stress import (
     compressive_force,
@@ -22,9 +24,25 @@ from ..analysis.particle_stress import (
 )
 
 
-def snapshot(sim, cluster=None, axis=(0.0, 0.0, 1.0), solid_volume=None) -> xr.Dataset:
+def solid_fraction_map(sim, die_radius: float, n_rings: int = 8, voxel_fraction: float = 0.4):
+    """Voxel solid fraction on an r-z grid about the die axis: ``n_rings`` rings to
+    ``die_radius`` [m], layers one mean diameter high over the particles' z extent; voxels of
+    ``voxel_fraction`` x the smallest radius.  Returns (field (rings, layers), ring edges [m],
+    layer edges [m])."""
+    lo = float((sim.positions[:, 2] - sim.radii).min())
+    hi = float((sim.positions[:, 2] + sim.radii).max())
+    dz = 2.0 * float(sim.radii.mean())
+    n_layers = max(1, int(np.ceil((hi - lo) / dz)))
+    dr = die_radius / n_rings
+    field = cylindrical_voxel_fraction(sim.positions, sim.radii, (0.0, 0.0), lo, dr, n_rings, dz, n_layers,
+                                       voxel_size=voxel_fraction * float(sim.radii.min()))  # fmt: skip
+    return field, dr * np.arange(n_rings + 1), lo + dz * np.arange(n_layers + 1)
+
+
+def snapshot(sim, cluster=None, axis=(0.0, 0.0, 1.0), solid_volume=None, die_radius=None) -> xr.Dataset:
     """The state of ``sim`` now (see the module docstring); ``cluster (n,)`` ids (default
-    each particle its own), ``axis`` the compaction axis for the chain orientations."""
+    each particle its own), ``axis`` the compaction axis for the chain orientations; with
+    ``die_radius`` [m] also the r-z solid-fraction map (:func:`solid_fraction_map`)."""
     net = sim.contacts()
     arrays = contact_arrays(net)
     stress = particle_stress(sim.positions, sim.radii, solid_volume, **arrays)
@@ -58,6 +76,12 @@ def snapshot(sim, cluster=None, axis=(0.0, 0.0, 1.0), solid_volume=None) -> xr.D
                "force_chain_mean_length": float(chains.mean_length) if chains.count else 0.0,
                "fraction_in_force_chains": float(chains.fraction_in_chains)},  # fmt: skip
     )
+    if die_radius is not None:
+        field, r_edges, z_edges = solid_fraction_map(sim, die_radius)
+        ds["solid_fraction_map"] = (("ring", "layer"), field, {"units": "1", "long_name":
+                                    "voxel solid fraction on an r-z grid about the die axis"})  # fmt: skip
+        ds["ring_edge"] = (("ring_edge",), r_edges, {"units": "m"})
+        ds["layer_edge"] = (("layer_edge",), z_edges, {"units": "m"})
     return ds
 
 

@@ -98,6 +98,9 @@ def test_run_file_has_units_tablets_parameters_and_snapshots(tiny_run, tmp_path)
     snap = read_snapshot(path, "peak")
     assert snap.sizes["particle"] == cfg.n_particles
     assert snap["sigma_1"].attrs["units"] == "Pa"
+    phi = snap["solid_fraction_map"].values
+    assert phi.shape[0] == 8 and 0.0 <= phi.min() and phi.max() <= 1.0 and phi.max() > 0.3
+    assert "solid_fraction_map" not in read_snapshot(path, "broken")
 
 
 def test_mass_is_conserved_through_every_stage(tiny_run):
