@@ -34,6 +34,7 @@ TABLET_FIELDS = {  # result key: (units, long name)
     "peak_displacement": ("m", "plate travel at the peak force"),
 }
 CURVES = {"displacement": "m", "force": "N", "intact_bonds": "1"}
+PRESS_TITLE = "TabletDEM press run"
 
 
 def _tablets(progress: dict) -> list[tuple[str, dict]]:
@@ -90,7 +91,7 @@ def press_dataset(progress: dict, parameters: dict | None = None, attrs: dict | 
         coords[name] = (("run",), [value], {"units": units})
     errors = [res["hardness_error"] for _, res in tablets if "hardness_error" in res]
     ds = xr.Dataset(data, coords=coords, attrs={
-        "title": "TabletDEM press run", "Conventions": "CF-1.8", "stages": " ".join(STAGES),
+        "title": PRESS_TITLE, "Conventions": "CF-1.8", "stages": " ".join(STAGES),
         "warnings": json.dumps(progress.get("warnings", []) + errors), **(attrs or {})})  # fmt: skip
     return ds
 
@@ -116,3 +117,72 @@ def read_snapshot(path, name: str) -> xr.Dataset:
     """Snapshot ``name`` (e.g. ``"peak"``) of a press run file."""
     with xr.open_dataset(path, group=f"snapshot_{name}") as ds:
         return ds.load()
+
+
+def _snapshot_groups(nc) -> list[str]:
+    """Snapshot names of an open netCDF4 file, sorted by time."""
+    times = {g[len("snapshot_"):]: float(getattr(nc.groups[g], "time", math.nan))
+             for g in nc.groups if g.startswith("snapshot_")}  # fmt: skip
+    return sorted(times, key=lambda k: (times[k], k))
+
+
+def snapshot_names(path) -> list[str]:
+    """Names of the snapshot groups of a press run file (``snapshot_<name>``), sorted by time."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        return _snapshot_groups(nc)
+
+
+def snapshot_info(path) -> list[dict]:
+    """Per snapshot group: name, time [s], step, particles, contacts, bonds, force_chains (no data read)."""
+    import netCDF4
+
+    out = []
+    with netCDF4.Dataset(path) as nc:
+        for name in _snapshot_groups(nc):
+            g = nc.groups[f"snapshot_{name}"]
+            dims = {k: len(v) for k, v in g.dimensions.items()}
+            out.append({"name": name, "time": float(getattr(g, "time", math.nan)),
+                        "step": int(getattr(g, "step", -1)), "particles": dims.get("particle", 0),
+                        "contacts": dims.get("contact", 0), "bonds": dims.get("bond", 0),
+                        "force_chains": int(getattr(g, "force_chains", -1))})  # fmt: skip
+    return out
+
+
+def _read(path, root: bool = True) -> tuple[xr.Dataset | None, dict]:
+    """The root dataset and every snapshot, loaded through one netCDF4 handle (opening the file
+    once: several handles opened and closed while xarray caches another can crash HDF5)."""
+    import netCDF4
+
+    with netCDF4.Dataset(path) as nc:
+        ds = xr.open_dataset(xr.backends.NetCDF4DataStore(nc)).load() if root else None
+        snaps = {n: xr.open_dataset(xr.backends.NetCDF4DataStore(nc.groups[f"snapshot_{n}"])).load()
+                 for n in _snapshot_groups(nc)}  # fmt: skip
+    return ds, snaps
+
+
+def load_press_run(path_or_dataset, snapshots: dict | None = None) -> tuple[xr.Dataset, dict]:
+    """``(dataset, {name: snapshot})`` of a press run file or of an in-memory dataset.
+
+    A dataset comes with the ``snapshots`` given (default: those of the file it was opened
+    from, if any).  ValueError when the title is not ``"TabletDEM press run"``."""
+    if isinstance(path_or_dataset, xr.Dataset):
+        ds = path_or_dataset
+        source = ds.encoding.get("source")
+        if snapshots is None:
+            snapshots = _read(source, root=False)[1] if source and Path(source).is_file() else {}
+    else:
+        ds, found = _read(Path(path_or_dataset))
+        snapshots = found if snapshots is None else snapshots
+    if ds.attrs.get("title") != PRESS_TITLE:
+        raise ValueError(f"not a press run (title {ds.attrs.get('title')!r}, expected {PRESS_TITLE!r})")
+    return ds, dict(snapshots)
+
+
+def run_warnings(ds: xr.Dataset) -> list[str]:
+    """The run's warnings (the JSON list in the ``warnings`` attribute)."""
+    try:
+        return [str(w) for w in json.loads(ds.attrs.get("warnings", "[]"))]
+    except (TypeError, ValueError):
+        return [str(ds.attrs["warnings"])]
