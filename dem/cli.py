@@ -5,7 +5,9 @@
     tabletdem simulate CONFIG -o RUN.nc [--threads N] [--checkpoint PATH --checkpoint-every STEPS]
                        [--resume PATH] [--quiet]
     tabletdem check CONFIG          # validate only and print the cost estimate
-    tabletdem inspect RUN.nc
+    tabletdem inspect RUN.nc        # a press run file (dem.press) gets the press summary
+    tabletdem figures RUN.nc -o DIR # PNG figures of a press run (dem.press.figures)
+    tabletdem vtk RUN.nc -o DIR     # ParaView .vtu files of its snapshots (dem.press.vtk_export)
 
 Exit codes: 0 success, 1 the simulation stopped (unstable), 2 a config or usage error (one line
 on stderr, no traceback), 130 interrupted.
@@ -152,9 +154,31 @@ def inspect(args) -> int:
         return _err(f"run file not found: {path}", 2)
     try:
         ds = read_run(path)
-        print(f"{path}\n{summarize(ds)}")
+        from .press.dataset import PRESS_TITLE, snapshot_info
+
+        snapshots = snapshot_info(path) if ds.attrs.get("title") == PRESS_TITLE else None
+        print(f"{path}\n{summarize(ds, snapshots)}")
     except (OSError, KeyError, ValueError) as err:
         return _err(f"{path} is not a TabletDEM run file ({type(err).__name__}: {err})", 2)
+    return 0
+
+
+def _press_export(args, what: str) -> int:
+    """``figures`` or ``vtk`` of a press run file into ``args.output``."""
+    path = Path(args.run)
+    if not path.is_file():
+        return _err(f"run file not found: {path}", 2)
+    if what == "figures":
+        from .press.figures import press_figures as export
+    else:
+        from .press.vtk_export import write_vtk as export
+    try:
+        written = export(path, args.output)
+    except (OSError, KeyError, ValueError) as err:
+        return _err(f"{path} is not a TabletDEM press run file ({type(err).__name__}: {err})", 2)
+    for p in written:
+        print(p)
+    print(f"wrote {len(written)} files to {args.output}")
     return 0
 
 
@@ -170,7 +194,8 @@ def _positive_int(text: str) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="tabletdem", description="DEM simulation of tablet "
-                                "compaction: run one config, inspect a run file.")
+                                "compaction: run one config, inspect a run file, export figures and "
+                                "VTK files of a press run.")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="validate a YAML config, run it, write one netCDF file")
     s.add_argument("config", help="YAML run config")
@@ -188,6 +213,12 @@ def parser() -> argparse.ArgumentParser:
     i = sub.add_parser("inspect", help="print a summary of a run file")
     i.add_argument("run", metavar="RUN.nc")
     i.set_defaults(func=inspect)
+    for name, text in (("figures", "write the PNG figures of a press run file"),
+                       ("vtk", "write ParaView .vtu files of a press run's snapshots")):  # fmt: skip
+        e = sub.add_parser(name, help=text)
+        e.add_argument("run", metavar="RUN.nc")
+        e.add_argument("-o", "--output", required=True, metavar="DIR", help="folder to write into")
+        e.set_defaults(func=lambda args, what=name: _press_export(args, what))
     return p
 
 

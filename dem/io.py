@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-__all__ = ["read_run", "run_dataset", "summarize", "write_run", "source_string"]
+__all__ = ["read_run", "run_dataset", "summarize", "summarize_press", "write_run", "source_string"]
 
 # record key -> (long_name, units)
 _RECORD_ATTRS = {
@@ -207,8 +207,115 @@ def _vec(v) -> str:
     return "(" + ", ".join(f"{x:10.3e}" for x in np.asarray(v, float)) + ")"
 
 
-def summarize(ds: xr.Dataset) -> str:
-    """A terminal summary of a run file (what ``tabletdem inspect`` prints)."""
+def _g(v, scale: float = 1.0, fmt: str = ".4g") -> str:
+    v = float(v)
+    return format(v / scale, fmt) if np.isfinite(v) else "n/a"
+
+
+def _solid_fraction_at(ds: xr.Dataset, gap: float) -> float:
+    """Solid fraction [1] when the punch rims are ``gap`` [m] apart: the solid volume between the
+    punches (median of solid_fraction x tablet_volume over the compaction records) over the
+    cavity volume, which is linear in the gap (a straight line fitted to tablet_volume vs
+    thickness of the records)."""
+    names = str(ds.attrs.get("stages", "")).split()
+    need = {"stage", "thickness", "tablet_volume", "solid_fraction"}
+    if "compaction" not in names or not need <= set(ds) or not np.isfinite(gap):
+        return float("nan")
+    h, v, phi = (ds[k].values.astype(float) for k in ("thickness", "tablet_volume", "solid_fraction"))
+    ok = np.isfinite(h) & np.isfinite(v)
+    comp = ok & np.isfinite(phi) & (ds["stage"].values == names.index("compaction"))
+    if not comp.any() or np.ptp(h[ok]) <= 0:
+        return float("nan")
+    slope, offset = np.polyfit(h[ok], v[ok], 1)
+    return float(np.median(phi[comp] * v[comp]) / (slope * gap + offset))
+
+
+_TABLET_COLUMNS = (  # header, variable (None: solid fraction at min_thickness), scale
+    ("max P [MPa]", "max_pressure", 1e6), ("phi peak [1]", None, 1.0), ("eject F [N]", "ejection_force", 1.0),
+    ("ER in-die [%]", "in_die_elastic_recovery", 0.01), ("ER out [%]", "out_of_die_elastic_recovery", 0.01),
+    ("ER radial [%]", "radial_elastic_recovery", 0.01), ("hardness [N]", "hardness", 1.0),
+    ("tensile [MPa]", "tensile_strength", 1e6),
+)  # fmt: skip
+_PAD = "\n" + " " * 15
+
+
+def _tablet_table(ds: xr.Dataset) -> list[str]:
+    w = max(6, *(len(str(n)) for n in ds["tablet"].values))
+    rows = [f"{'tablet':<{w}}  " + "  ".join(f"{h:>13}" for h, _, _ in _TABLET_COLUMNS)]
+    for k, name in enumerate(ds["tablet"].values):
+        cells = []
+        for _, key, scale in _TABLET_COLUMNS:
+            if key is None:
+                v = _solid_fraction_at(ds, float(ds["min_thickness"].values[k])) if "min_thickness" in ds \
+                    else float("nan")  # fmt: skip
+            else:
+                v = ds[key].values[k] if key in ds else float("nan")
+            cells.append(f"{_g(v, scale):>13}")
+        rows.append(f"{str(name):<{w}}  " + "  ".join(cells))
+    return rows
+
+
+def _stage_rows(ds: xr.Dataset) -> list[str]:
+    names = str(ds.attrs.get("stages", "")).split()
+    st, t = ds["stage"].values.astype(int), ds["time"].values
+    cut = np.flatnonzero(np.diff(st)) + 1
+    rows = []
+    for s0, s1 in zip(np.r_[0, cut], np.r_[cut, len(st)], strict=True):
+        name = names[st[s0]] if 0 <= st[s0] < len(names) else str(st[s0])
+        end = t[s1] if s1 < len(t) else t[-1]
+        rows.append(f"{name:<11} {t[s0] * 1e3:9.4g} - {end * 1e3:9.4g} ms  ({s1 - s0} records)")
+    return rows
+
+
+def summarize_press(ds: xr.Dataset, snapshots: list[dict] | None = None) -> str:
+    """A terminal summary of a press run file: parameters, one row per tablet (max pressure,
+    solid fraction at the peak (at min_thickness), ejection force, elastic recoveries, hardness,
+    tensile strength), stage boundaries [ms], warnings and ``snapshots`` (the dicts of
+    :func:`dem.press.dataset.snapshot_info`)."""
+    from .press.dataset import run_warnings
+
+    a = ds.attrs
+    lines = [f"{a.get('title')}  [{a.get('source', '?')}]  seed {a.get('seed', '?')}"]
+    if "config_sha256" in a:
+        lines.append(f"config sha256  {a['config_sha256']}")
+    params = []
+    for k in ds.coords:
+        if ds[k].dims == ("run",):
+            v = np.asarray(ds[k].values).ravel()[0]
+            text = _g(v) if np.asarray(v).dtype.kind in "fiu" else str(v)
+            params.append(f"{k} = {text} {ds[k].attrs.get('units', '')}".rstrip())
+    lines.append("parameters     " + (_PAD.join(params) if params else "none"))
+    n_rec = ds.sizes.get("record", 0)
+    if n_rec:
+        t = ds["time"].values
+        lines.append(f"records        {n_rec}, t = {t[0] * 1e3:.4g} - {t[-1] * 1e3:.4g} ms")
+    if ds.sizes.get("tablet", 0):
+        lines.append("tablets        " + _PAD.join(_tablet_table(ds)))
+    if n_rec and "stage" in ds:
+        lines.append("stages         " + _PAD.join(_stage_rows(ds)))
+    marks = [(k, text) for k, text in (("rearrangement_end_time", "rearrangement ends"),
+             ("breakage_end_time", "cluster breakage ends"), ("loading_end_time", "loading ends"))
+             if k in ds]  # fmt: skip
+    if marks:
+        lines.append("compaction     " + ", ".join(f"{text} {_g(float(ds[k]), 1e-3)} ms"
+                                                   for k, text in marks))  # fmt: skip
+    warns = run_warnings(ds)
+    lines.append(f"warnings       {len(warns)}" + "".join(f"{_PAD}- {x}" for x in warns))
+    if snapshots is not None:
+        rows = [f"{s['name']:<9} t = {s['time'] * 1e3:.4g} ms, step {s['step']}: {s['particles']} particles, "
+                f"{s['contacts']} contacts, {s['bonds']} bonds, {s['force_chains']} force chains"
+                for s in snapshots]  # fmt: skip
+        lines.append("snapshots      " + (_PAD.join(rows) if rows else "none"))
+    return "\n".join(lines)
+
+
+def summarize(ds: xr.Dataset, snapshots: list[dict] | None = None) -> str:
+    """A terminal summary of a run file (what ``tabletdem inspect`` prints); press run files
+    (title ``"TabletDEM press run"``) get :func:`summarize_press` with ``snapshots``."""
+    from .press.dataset import PRESS_TITLE
+
+    if ds.attrs.get("title") == PRESS_TITLE:
+        return summarize_press(ds, snapshots)
     lines = [f"{ds.attrs.get('title', 'TabletDEM run')}  [{ds.attrs.get('source', '?')}]"]
     species = [str(s) for s in ds["species_name"].values]
     counts = np.bincount(ds["species"].values, minlength=len(species))
