@@ -80,7 +80,7 @@ def test_every_stage_ran_and_the_tablets_are_measured(tiny_run):
     assert stages == {0, 1, 2, 3, 4}  # fill, compaction, unloading, ejection, rest
 
 
-def test_run_file_has_units_tablets_parameters_and_snapshots(tiny_run, tmp_path):
+def test_run_file_has_units_tablets_parameters_and_snapshots(tiny_run, tmp_path, capsys):
     cfg, work, prog = tiny_run
     from dem.cli_press import run_parameters
 
@@ -101,6 +101,11 @@ def test_run_file_has_units_tablets_parameters_and_snapshots(tiny_run, tmp_path)
     phi = snap["solid_fraction_map"].values
     assert phi.shape[0] == 8 and 0.0 <= phi.min() and phi.max() <= 1.0 and phi.max() > 0.3
     assert "solid_fraction_map" not in read_snapshot(path, "broken")
+    from dem.cli import main
+
+    assert main(["inspect", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"{prog['results']['hardness']:.4g}" in out and "inertial number" in out
 
 
 def test_mass_is_conserved_through_every_stage(tiny_run):
