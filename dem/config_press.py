@@ -30,6 +30,7 @@ hardness                   false (skip) or ``{plate_speed, max_travel,          
                            break_drop: (0, 1)}``                                D/2, 0.25
 record_interval            time between records, >= time_step                   200 steps
 check_every                steps between checks of a stage's goal, int >= 1     20
+snapshots                  list of filled | peak | ejected | broken             all four
 =========================  ===================================================  ===========
 """
 
@@ -42,12 +43,12 @@ import numpy as np
 from .config_fields import INF, _Block
 from .config_geometry import wall_interactions
 from .config_species import _material, _species_ref
-from .press.protocol import ProtocolSettings
+from .press.protocol import SNAPSHOTS, ProtocolSettings
 from .press.tooling import STEEL, Tooling
 from .units import ConfigError
 
 PRESS_KEYS = ("mass_scaling", "tooling", "fill", "compaction", "unloading", "ejection", "rest", "hardness",
-              "record_interval", "check_every")  # fmt: skip
+              "record_interval", "check_every", "snapshots")  # fmt: skip
 TOOLING_KEYS = ("diameter", "die_height", "cup_radius", "material", "interactions", "die_interactions")
 _POS = (0.0, INF, False, False)
 
@@ -146,6 +147,12 @@ def press_block(raw, mats, models) -> PressSpec:
         s.max_plate_travel = hb.quantity("max_travel", "length", None, rng=_POS, unit="m")
         s.break_drop = hb.number("break_drop", s.break_drop, rng=(0.0, 1.0, False, False))
     s.check_every = pb.integer("check_every", s.check_every, lo=1)
+    names = []
+    for path, item in pb.items("snapshots", list(SNAPSHOTS)):
+        if item not in SNAPSHOTS:
+            raise ConfigError(f"field '{path}' = {item!r} must be one of: {', '.join(SNAPSHOTS)}", path)
+        names.append(item)
+    s.snapshots = tuple(names)
     interval = pb.quantity("record_interval", "time", None, rng=_POS, unit="s")
     scaling = pb.number("mass_scaling", 1.0, rng=(1.0, INF, True, False))
     return PressSpec(tool, s, scaling, interval)

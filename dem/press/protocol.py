@@ -28,6 +28,7 @@ from .stages import PressRun, ProtocolError, compact, eject, rest, settle, unloa
 from .tooling import Tooling
 
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3  # physics.md §6.2
+SNAPSHOTS = ("filled", "peak", "ejected", "broken")  # the moments a snapshot can be taken
 RATE_PARTICLE_STEPS = 2.0e6  # [particle-steps s-1 thread-1], benchmarks/bonded_compaction.py (EEPA + bonds)
 
 
@@ -42,6 +43,8 @@ class ProtocolSettings:
     peak load before it; ejection at ``ejection_speed`` [m s-1]; ``rest_time`` [s] after it;
     hardness: plate at ``plate_speed`` [m s-1] for at most ``max_plate_travel`` [m] (default
     D / 2), break at a ``break_drop`` fraction drop.  ``record_every``/``check_every`` [steps].
+    ``snapshots``: which of the moments ``SNAPSHOTS`` (end of filling, peak load, after the rest,
+    after the break) to keep.
     """
 
     fill: bool = True
@@ -61,6 +64,7 @@ class ProtocolSettings:
     break_drop: float = 0.25
     record_every: int = 200
     check_every: int = 20
+    snapshots: tuple = SNAPSHOTS
 
     def validate(self, tool: Tooling) -> None:
         """ValueError naming the setting and its allowed range."""
@@ -81,6 +85,8 @@ class ProtocolSettings:
         need(self.break_drop < 1, "break_drop must be in (0, 1)")
         need(self.dwell_time >= 0 and self.rest_time >= 0, "dwell_time and rest_time must be >= 0 s")
         need(self.record_every >= 1 and self.check_every >= 1, "record_every and check_every must be >= 1")
+        bad = sorted(set(self.snapshots) - set(SNAPSHOTS))
+        need(not bad, f"snapshots: {bad} not among {list(SNAPSHOTS)}")
 
 
 def estimate_cost(sim, tool: Tooling, s: ProtocolSettings, rate: float = RATE_PARTICLE_STEPS) -> dict:
@@ -159,7 +165,10 @@ class Protocol:
         self.run.recorder.rows = list(self.progress["rows"])
 
     def snapshot(self, name: str, sim) -> None:
-        """Write ``snapshot_<name>.nc`` (``dem.press.snapshots.snapshot``) atomically."""
+        """Write ``snapshot_<name>.nc`` (``dem.press.snapshots.snapshot``) atomically, if
+        ``name`` is among the settings' snapshots."""
+        if name not in self.settings.snapshots:
+            return
         in_die = name != "broken"  # the hardness test turns the tablet
         ds = snapshot(sim, self.cluster, solid_volume=self.recorder_args["solid_volume"],
                       die_radius=self.tool.radius if in_die else None)  # fmt: skip

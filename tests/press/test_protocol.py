@@ -149,6 +149,7 @@ def test_rerun_resumes_from_the_last_finished_stage(tiny_run, tmp_path):
     (lambda r: r["press"]["hardness"].update(break_drop=1.5), "press.hardness.break_drop"),
     (lambda r: r["press"].update(mass_scaling=0.5), "press.mass_scaling"),
     (lambda r: r.update(duration="1 ms"), "duration"),
+    (lambda r: r["press"].update(snapshots=["peak", "middle"]), "press.snapshots[1]"),
     (lambda r: r["press"]["tooling"].update(diameter="0.5 mm"), "particles"),
 ])  # fmt: skip
 def test_bad_press_settings_are_named(edit, field):
