@@ -209,7 +209,7 @@ def make_bonds_for(bed, variant: str):
     b = make_bonds(p[:, 0], p[:, 1], bed["radii"], BOND_SN, BOND_ST, BOND_SIGMA_C, BOND_TAU_C,
                    damping_ratio=BOND_DAMPING)  # fmt: skip
     if variant == "c":
-        b.intact[:] = 0
+        b.mark_broken()
     return b
 
 
@@ -264,26 +264,59 @@ def choose_time_step(a, bed, probe) -> tuple[float, float, dict]:
 
 
 # ------------------------------------------------------------------------------ measurements
-def memory_figures(sim) -> dict:
-    """Bytes per bond (all per-bond arrays of the Bonds object) and per contact-history row."""
-    b, nl = sim.bonds, sim.nl
+# Every array of dem.bond_model.Bonds, by what it scales with (memory_figures checks that none
+# is left out): per bond, shared (the parameter-set table, a few rows), per particle (CSR starts).
+BOND_ARRAYS_PER_BOND = ("j", "j_bond", "set_index", "strength", "state", "intact", "out")
+BOND_ARRAYS_SHARED = ("sets",)
+BOND_ARRAYS_PER_PARTICLE = ("i_start", "j_start")
+# The layout before the compact one (measured with this script, --quick, 5,287 bonds): B per bond
+LEGACY_BYTES_PER_BOND = {"i": 8, "j": 8, "table": 72, "fn": 8, "fs": 24, "mt": 24, "mb": 24,
+                         "intact": 1, "break_step": 8, "break_mode": 1, "break_pos": 24, "out": 96,
+                         "p_bond": 16, "p_side": 2}  # fmt: skip
+
+
+def bond_memory(b) -> dict:
+    """Bytes of every array of a Bonds object: per bond (total / bonds), shared, per particle."""
     nb = b.n_bonds
-    per_bond, per_particle = {}, {}
-    for name, v in vars(b).items():
-        if isinstance(v, np.ndarray):
-            if nb and v.shape[0] in (nb, 2 * nb):
-                per_bond[name] = int(v.nbytes)
-            else:
-                per_particle[name] = int(v.nbytes)
+    arrays = {name: v for name, v in vars(b).items() if isinstance(v, np.ndarray)}
+    unknown = set(arrays) - set(BOND_ARRAYS_PER_BOND + BOND_ARRAYS_SHARED + BOND_ARRAYS_PER_PARTICLE)
+    if unknown:
+        raise RuntimeError(f"memory accounting: unclassified Bonds arrays {sorted(unknown)}")
+    per_bond = {k: int(arrays[k].nbytes) for k in BOND_ARRAYS_PER_BOND}
+    return {"bond_arrays_bytes": per_bond,
+            "bond_array_bytes_per_bond": {k: v / nb for k, v in per_bond.items()} if nb else {},
+            "bond_bytes_per_bond": sum(per_bond.values()) / nb if nb else None,
+            "bond_shared_arrays_bytes": {k: int(arrays[k].nbytes) for k in BOND_ARRAYS_SHARED},
+            "bond_parameter_sets": int(b.sets.shape[0]),
+            "bond_per_particle_arrays_bytes": {k: int(arrays[k].nbytes)
+                                               for k in BOND_ARRAYS_PER_PARTICLE}}  # fmt: skip
+
+
+def memory_figures(sim, bed=None) -> dict:
+    """Bytes per bond (every per-bond array of the Bonds object) and per contact-history row;
+    with ``bed``, also for the same bonds with Weibull-scattered strengths (kept per bond)."""
+    b, nl = sim.bonds, sim.nl
+    mem = bond_memory(b)
+    scattered = None
+    if bed is not None and b.n_bonds:
+        from dem.bonds import make_bonds, weibull_strengths
+
+        p, nbp = bed["pairs"], len(bed["pairs"])
+        sb = make_bonds(p[:, 0], p[:, 1], bed["radii"], BOND_SN, BOND_ST,
+                        weibull_strengths(nbp, BOND_SIGMA_C, 5.0, 1),
+                        weibull_strengths(nbp, BOND_TAU_C, 5.0, 2), damping_ratio=BOND_DAMPING)  # fmt: skip
+        scattered = bond_memory(sb)
     rows = nl.capacity
     row_b = nl.hist.nbytes / rows + nl.pair_j.nbytes / rows + nl.jt_pair.nbytes / rows
     nl_total = nl.hist.nbytes + nl.pair_j.nbytes + nl.jt_pair.nbytes + nl.row_start.nbytes \
         + nl.jt_start.nbytes  # fmt: skip
     nw = len(sim.walls)
     return {
-        "bond_arrays_bytes": per_bond,
-        "bond_bytes_per_bond": sum(per_bond.values()) / nb if nb else None,
-        "bond_per_particle_arrays_bytes": per_particle,
+        **mem,
+        "bond_bytes_per_bond_scattered_strengths": scattered["bond_bytes_per_bond"] if scattered else None,
+        "bond_array_bytes_per_bond_scattered_strengths": scattered["bond_array_bytes_per_bond"]
+        if scattered else None,
+        "legacy_bond_bytes_per_bond": LEGACY_BYTES_PER_BOND,
         "contact_row_bytes": row_b,
         "contact_row_parts": {"hist": nl.hist.nbytes / rows, "pair_j": nl.pair_j.nbytes / rows,
                               "jt_pair": nl.jt_pair.nbytes / rows},  # fmt: skip
@@ -355,7 +388,7 @@ def kernel_timings(sim, threads: list[int], reps: int) -> dict:
     gather_bond_forces) on the current arrays, on copies of every state they write."""
     import numba
 
-    from dem.bonds import B_DAMPING, bond_forces, gather_bond_forces
+    from dem.bonds import SET_DAMPING, bond_forces, gather_bond_forces
     from dem.contact_laws import NORMAL_MODELS, ROLLING_MODELS
 
     nl, b = sim.nl, sim.bonds
@@ -367,7 +400,6 @@ def kernel_timings(sim, threads: list[int], reps: int) -> dict:
              sim.inertia)  # fmt: skip
     state0 = [x.copy() for x in b.state_arrays()]
     state = [x.copy() for x in state0]
-    out = b.out.copy()
 
     def reset_hist():
         hist[:] = nl.hist
@@ -380,21 +412,24 @@ def kernel_timings(sim, threads: list[int], reps: int) -> dict:
         contact_pass(*parts, sim.species, nl.row_start, nl.pair_j, hist, sim.table, sim.dt, force,
                      torque)  # fmt: skip
 
+    # state_arrays(): (i_start, j, set_index, sets, strength, state, intact, out)
+    out, intact = state[7], state[6]
+
     def bond_pass():
-        bond_forces(*parts, *state, sim.dt, sim.step + 1, out)
+        bond_forces(*parts, *state, sim.dt, sim.step + 1, force, torque)
 
     undamped = [x.copy() for x in state0]
-    undamped[2][:, B_DAMPING] = 0.0  # the table: damping ratio 0 (no damping terms)
+    undamped[3][:, SET_DAMPING] = 0.0  # the parameter sets: damping ratio 0 (no damping terms)
 
     def reset_undamped():
-        for w, s0 in zip(undamped[3:], state0[3:], strict=True):
+        for w, s0 in zip(undamped[5:], state0[5:], strict=True):
             w[:] = s0
 
     def bond_pass_undamped():
-        bond_forces(*parts, *undamped, sim.dt, sim.step + 1, out)
+        bond_forces(*parts, *undamped, sim.dt, sim.step + 1, force, torque)
 
     def gather():
-        gather_bond_forces(b.p_start, b.p_bond, b.p_side, out, force, torque)
+        gather_bond_forces(b.j_start, b.j_bond, intact, out, force, torque)
 
     n_contacts = sim.contact_count()
     n_intact = int(b.intact.sum())
@@ -540,6 +575,19 @@ def print_report(doc: dict) -> None:
           f"(hist {m['contact_row_parts']['hist']:.0f} + pair_j {m['contact_row_parts']['pair_j']:.0f}"
           f" + jt_pair {m['contact_row_parts']['jt_pair']:.0f}; {m['nl_bytes_per_listed_pair']:.0f} B"
           f" per listed pair incl. spare capacity)")
+    if m.get("bond_array_bytes_per_bond"):
+        print("bytes per bond by array: " + " + ".join(
+            f"{k} {v:.3g}" for k, v in m["bond_array_bytes_per_bond"].items())
+            + f" = {m['bond_bytes_per_bond']:.1f} B; shared: parameter sets "
+            f"{m['bond_parameter_sets']} x 48 B; per particle: "
+            + ", ".join(f"{k} {v} B" for k, v in m["bond_per_particle_arrays_bytes"].items()))
+        sc = m.get("bond_array_bytes_per_bond_scattered_strengths")
+        if sc:
+            print("  the same bonds with Weibull-scattered strengths (kept per bond): "
+                  + " + ".join(f"{k} {v:.3g}" for k, v in sc.items())
+                  + f" = {m['bond_bytes_per_bond_scattered_strengths']:.1f} B")
+        print(f"  (the layout before: {sum(m['legacy_bond_bytes_per_bond'].values())} B per bond: "
+              + " + ".join(f"{k} {v}" for k, v in m["legacy_bond_bytes_per_bond"].items()) + ")")
     print("\n| variant | threads | us/step | particle-steps/s | 2-thr eff. | contacts end | Z end "
           "| bonds intact end | punch F_z end [N] | others cores |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -590,6 +638,11 @@ def print_report(doc: dict) -> None:
     mr = sc["memory_bond_over_contact_row"]
     print(f"- memory: {m['bond_bytes_per_bond']:.0f} B per bond vs {m['contact_row_bytes']:.0f} B per "
           f"contact-history row: x{mr:.2f} {'OK' if mr <= 1 else 'MORE'}")
+    ms = m.get("bond_bytes_per_bond_scattered_strengths")
+    if ms:
+        r = ms / m["contact_row_bytes"]
+        print(f"- memory with per-bond (Weibull) strengths: {ms:.0f} B per bond: x{r:.2f} "
+              f"{'OK' if r <= 1 else 'MORE'}")
     for t, v in sc["step_c_over_b"].items():
         if v:
             print(f"- carrying bonds that are all broken, {t} thr: step time x{v:.2f} of no bonds")
@@ -668,7 +721,7 @@ def main(argv=None) -> int:
     warm_dt = time.perf_counter() - t0
     compile_est = max(0.0, (cold_setup - warm_setup) + (cold_dt - warm_dt) + (cold_run - warm_run))
     start = make_sim(a, bed, "a", 1, dt, speed)  # initial state, for memory and kernel timings
-    memory = memory_figures(start)
+    memory = memory_figures(start, bed)
     overlay = bonded_pairs_listed(start)
     del cold, warm
 

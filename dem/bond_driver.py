@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bond_kernels import bond_forces, gather_bond_forces
-from .bond_model import Bonds
+from .bond_model import O_FORCE_I, O_TORQUE_J, Bonds
 
 __all__ = ["BondedRun", "integrate_bonded"]
 
@@ -22,9 +22,10 @@ class BondedRun:
 
     Final ``pos, vel, omega, force, torque (n, 3)``; time series (row s-1 after step s, time s dt):
     ``fn (n_steps, nb)`` normal force [N] (compression-positive), ``fs, mt, mb (n_steps, nb)``
-    magnitudes of the shear force, twisting and bending moments, ``force (n_steps, nb)`` of the
-    magnitude of the force on i, ``distance (n_steps, nb)`` centre distance [m]; ``events``: one
-    dict (bond, i, j, step, time, mode, position) per bond that broke during the run, in bond order.
+    magnitudes of the shear force, twisting and bending moments (0 once broken),
+    ``force_magnitude (n_steps, nb)`` of the force on i, ``distance (n_steps, nb)`` centre
+    distance [m]; ``events``: one dict (bond, i, j, step, time, mode, position) per bond that
+    broke during the run, in bond order.
     """
 
     pos: np.ndarray
@@ -75,52 +76,57 @@ def integrate_bonded(pos, vel, omega, radius, mass, inertia, bonds: Bonds, dt: f
     _current_forces(pos, radius, bonds, force, torque)
     series = {k: np.zeros((n_steps, nb)) for k in ("fn", "fs", "mt", "mb", "force_magnitude",
                                                    "distance")}  # fmt: skip
+    i_of = bonds.i
     h = 0.5 * dt
     for s in range(n_steps):
         step = first_step + s
         vel += h * inv_m * force
         omega += h * inv_i * torque
         pos += dt * vel
-        bond_forces(pos, vel, omega, radius, mass, inertia, *state, dt, step, bonds.out)
         force[:] = 0.0
         torque[:] = 0.0
+        bond_forces(pos, vel, omega, radius, mass, inertia, *state, dt, step, force, torque)
         gather_bond_forces(*gather, force, torque)
         vel += h * inv_m * force
         omega += h * inv_i * torque
         series["fn"][s] = bonds.fn
         series["fs"][s] = np.sqrt((bonds.fs**2).sum(1))
-        series["mt"][s] = np.sqrt((bonds.mt**2).sum(1))
+        series["mt"][s] = np.abs(bonds.mt)
         series["mb"][s] = np.sqrt((bonds.mb**2).sum(1))
-        series["force_magnitude"][s] = np.sqrt((bonds.out[:, 0:3] ** 2).sum(1))
-        series["distance"][s] = np.sqrt(((pos[bonds.i] - pos[bonds.j]) ** 2).sum(1))
+        series["force_magnitude"][s] = np.sqrt((bonds.out[:, O_FORCE_I:O_FORCE_I + 3] ** 2).sum(1))
+        series["distance"][s] = np.sqrt(((pos[i_of] - pos[bonds.j]) ** 2).sum(1))
     events = []
     last = first_step + n_steps - 1
-    for b in np.flatnonzero((bonds.break_step >= first_step) & (bonds.break_step <= last)):
-        events.append(dict(bond=int(b), i=int(bonds.i[b]), j=int(bonds.j[b]),
-                           step=int(bonds.break_step[b]), time=float(bonds.break_step[b] * dt),
-                           mode=int(bonds.break_mode[b]), position=bonds.break_pos[b].copy()))  # fmt: skip
+    brk_step, brk_mode, brk_pos = bonds.break_step, bonds.break_mode, bonds.break_pos
+    for b in np.flatnonzero((brk_step >= first_step) & (brk_step <= last)):
+        events.append(dict(bond=int(b), i=int(i_of[b]), j=int(bonds.j[b]), step=int(brk_step[b]),
+                           time=float(brk_step[b] * dt), mode=int(brk_mode[b]),
+                           position=brk_pos[b].copy()))  # fmt: skip
     return BondedRun(pos, vel, omega, force, torque, events=events, **series)
 
 
 def _current_forces(pos, radius, bonds: Bonds, force, torque):
-    """Forces and torques of the stored bond state (no increment, no damping) into ``force, torque``."""
+    """Forces and torques of the stored bond state (no increment, no damping) into ``force, torque``
+    (and the bonds' ``out`` rows)."""
     i, j = bonds.i, bonds.j
     out = bonds.out
     out[:] = 0.0
-    d = pos[i] - pos[j]
-    dist = np.sqrt((d**2).sum(1))
-    on = bonds.intact != 0
-    if np.any(on):
-        nrm = d[on] / dist[on, None]
-        li = dist[on] * radius[i[on]] / (radius[i[on]] + radius[j[on]])
-        lj = dist[on] - li
-        f = bonds.fn[on, None] * nrm + bonds.fs[on]
-        c = np.cross(nrm, bonds.fs[on])
-        m = bonds.mt[on] + bonds.mb[on]
-        out[on, 0:3] = f
-        out[on, 3:6] = -li[:, None] * c + m
-        out[on, 6:9] = -f
-        out[on, 9:12] = -lj[:, None] * c - m
     force[:] = 0.0
     torque[:] = 0.0
+    on = bonds.intact != 0
+    if np.any(on):
+        i, j = i[on], j[on]
+        d = pos[i] - pos[j]
+        dist = np.sqrt((d**2).sum(1))
+        nrm = d / dist[:, None]
+        li = dist * radius[i] / (radius[i] + radius[j])
+        lj = dist * radius[j] / (radius[i] + radius[j])
+        fs = bonds.fs[on]
+        f = bonds.fn[on, None] * nrm + fs
+        c = np.cross(nrm, fs)
+        m = bonds.mt[on, None] * nrm + bonds.mb[on]
+        out[on, O_FORCE_I:O_FORCE_I + 3] = f
+        out[on, O_TORQUE_J:O_TORQUE_J + 3] = -lj[:, None] * c - m
+        np.add.at(force, i, f)
+        np.add.at(torque, i, -li[:, None] * c + m)
     gather_bond_forces(*bonds.gather_arrays(), force, torque)

@@ -24,7 +24,7 @@ def bond_critical_time_step(radius, mass, inertia, bonds: Bonds, intact_only: bo
     radius = np.asarray(radius, dtype=np.float64)
     mass = np.asarray(mass, dtype=np.float64)
     inertia = np.asarray(inertia, dtype=np.float64)
-    t = bonds.table
+    t = bonds.per_bond_table(radius)
     sel = bonds.intact != 0 if intact_only else np.ones(bonds.n_bonds, bool)
     k_tran = np.maximum(t[:, B_SN], t[:, B_ST]) * t[:, B_AREA]
     k_mom = np.maximum(t[:, B_SN] * t[:, B_INERTIA], t[:, B_ST] * t[:, B_POLAR])

@@ -2,7 +2,8 @@
 
 The model lives in small modules, re-exported here so ``from dem.bonds import X`` keeps working:
 
-- :mod:`dem.bond_model`: the parameter table (``B_*`` columns), :class:`Bonds`, :func:`make_bonds`;
+- :mod:`dem.bond_model`: parameter sets (``SET_*``), the state row (``S_*``), the expanded
+  parameter table (``B_*`` columns), :class:`Bonds`, :func:`make_bonds`;
 - :mod:`dem.bond_kernels`: the compiled update/failure kernel :func:`bond_forces` (the model's
   equations are in its module docstring) and :func:`gather_bond_forces`;
 - :mod:`dem.bond_timestep`: :func:`bond_critical_time_step`, :func:`dimer_frequencies`;
@@ -29,12 +30,26 @@ from .bond_model import (
     BREAK_TENSION,
     N_BOND_OUT,
     N_BOND_PARAM,
+    N_BOND_STATE,
+    N_SET_PARAM,
     O_FORCE_I,
-    O_FORCE_J,
-    O_TORQUE_I,
     O_TORQUE_J,
+    S_BREAK_MODE,
+    S_BREAK_POS,
+    S_BREAK_STEP,
+    S_FN,
+    S_FS,
+    S_MB,
+    S_MT,
+    SET_DAMPING,
+    SET_LAMBDA,
+    SET_SIGMA_C,
+    SET_SN,
+    SET_ST,
+    SET_TAU_C,
     Bonds,
     BondTable,
+    bond_geometry,
     bond_table,
     make_bonds,
 )
@@ -42,9 +57,11 @@ from .bond_strength import weibull_scale, weibull_strengths
 from .bond_timestep import bond_critical_time_step, dimer_frequencies
 
 __all__ = [
-    "B_AREA", "B_DAMPING", "B_INERTIA", "B_POLAR", "B_RADIUS", "B_SIGMA_C", "B_SN", "B_ST",
-    "B_TAU_C", "BREAK_NONE", "BREAK_SHEAR", "BREAK_TENSION", "N_BOND_OUT", "N_BOND_PARAM",
-    "O_FORCE_I", "O_FORCE_J", "O_TORQUE_I", "O_TORQUE_J", "BondTable", "BondedRun", "Bonds",
-    "bond_critical_time_step", "bond_forces", "bond_table", "dimer_frequencies",
-    "gather_bond_forces", "integrate_bonded", "make_bonds", "weibull_scale", "weibull_strengths",
+    "BREAK_NONE", "BREAK_SHEAR", "BREAK_TENSION", "B_AREA", "B_DAMPING", "B_INERTIA", "B_POLAR",
+    "B_RADIUS", "B_SIGMA_C", "B_SN", "B_ST", "B_TAU_C", "BondTable", "BondedRun", "Bonds",
+    "N_BOND_OUT", "N_BOND_PARAM", "N_BOND_STATE", "N_SET_PARAM", "O_FORCE_I", "O_TORQUE_J",
+    "SET_DAMPING", "SET_LAMBDA", "SET_SIGMA_C", "SET_SN", "SET_ST", "SET_TAU_C", "S_BREAK_MODE",
+    "S_BREAK_POS", "S_BREAK_STEP", "S_FN", "S_FS", "S_MB", "S_MT", "bond_critical_time_step",
+    "bond_forces", "bond_geometry", "bond_table", "dimer_frequencies", "gather_bond_forces",
+    "integrate_bonded", "make_bonds", "weibull_scale", "weibull_strengths",
 ]  # fmt: skip

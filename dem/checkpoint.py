@@ -125,20 +125,19 @@ def load(cls, path):
     return sim
 
 
-_BOND_STATE = ("fn", "fs", "mt", "mb", "intact", "break_step", "break_mode", "break_pos")
-
-
 def _bond_variables(bonds) -> dict:
-    out = {
-        "bond_i": (("bond",), bonds.i, {"units": "1"}),
-        "bond_j": (("bond",), bonds.j, {"units": "1"}),
-        "bond_table": (("bond", "bond_param"), bonds.table, {"units": "1"}),
+    """The bonds in their storage layout (``dem.bond_model``): index, parameter sets, state rows
+    (broken bonds: the break record), intact flags and the last evaluation's output rows."""
+    return {
+        "bond_i": (("bond",), bonds.i.astype(np.int64), {"units": "1"}),
+        "bond_j": (("bond",), bonds.j.astype(np.int64), {"units": "1"}),
+        "bond_sets": (("bond_set", "bond_set_param"), bonds.sets, {"units": "1"}),
+        "bond_set_index": (("bond",), bonds.set_index, {"units": "1"}),
+        "bond_strength": (("bond_strength_row", "bond_strength_col"), bonds.strength, {"units": "Pa"}),
+        "bond_state": (("bond", "bond_state_col"), bonds.state, {"units": "1"}),
+        "bond_intact": (("bond",), bonds.intact, {"units": "1"}),
+        "bond_out": (("bond", "bond_out_col"), bonds.out, {"units": "1"}),
     }
-    for name in _BOND_STATE:
-        v = getattr(bonds, name)
-        dims = ("bond",) if v.ndim == 1 else ("bond", "xyz")
-        out[f"bond_{name}"] = (dims, v, {"units": "1"})
-    return out
 
 
 def _bonds_from(ds, n: int):
@@ -147,12 +146,46 @@ def _bonds_from(ds, n: int):
     if "bond_i" not in ds:  # written before bonds existed: none
         return None
     i, j = ds["bond_i"].values.astype(np.int64), ds["bond_j"].values.astype(np.int64)
-    # the gather index from make_bonds (parameter values are placeholders, replaced below)
+    if "bond_state" not in ds:
+        return _bonds_from_table_layout(ds, n, i, j)
+    # the gather index from make_bonds (parameter values are placeholders, replaced below); the
+    # saved bonds are sorted, so make_bonds keeps their order
     index = make_bonds(i, j, np.ones(n), 1.0, 1.0, 1.0, 1.0, n_particles=n)
-    state = {name: ds[f"bond_{name}"].values.astype(getattr(index, name).dtype).copy()
-             for name in _BOND_STATE}  # fmt: skip
-    return Bonds(index.i, index.j, ds["bond_table"].values.copy(), index.p_start, index.p_bond,
-                 index.p_side, out=np.zeros_like(index.out), **state)  # fmt: skip
+    arrays = {name: ds[f"bond_{name}"].values.copy()
+              for name in ("sets", "set_index", "strength", "state", "intact", "out")}  # fmt: skip
+    return Bonds(index.j, index.i_start, index.j_start, index.j_bond, **arrays)
+
+
+def _bonds_from_table_layout(ds, n: int, i, j):
+    """Bonds of a checkpoint written before the compact layout (a 9-column ``bond_table`` per
+    bond, the twisting moment as a vector, a separate break log), converted.  The parameter
+    sets come from the table (lambda = R_B / min(r_i, r_j)); the twist becomes the signed scalar
+    along the current n, as the old kernel read it.  Resuming follows this engine's arithmetic,
+    so it is not bitwise the run the old engine would have continued."""
+    from . import bond_model as bm
+
+    t = ds["bond_table"].values
+    r = ds["radius"].values
+    lam = t[:, bm.B_RADIUS] / np.minimum(r[i], r[j])
+    b = bm.make_bonds(i, j, r, t[:, bm.B_SN], t[:, bm.B_ST], t[:, bm.B_SIGMA_C], t[:, bm.B_TAU_C],
+                      lam, t[:, bm.B_DAMPING], n_particles=n)  # fmt: skip
+    live = ds["bond_intact"].values != 0
+    d = ds["position"].values[i] - ds["position"].values[j]
+    nrm = d / np.sqrt((d * d).sum(1))[:, None]
+    mt = ds["bond_mt"].values
+    tmag = np.sqrt((mt * mt).sum(1))
+    st = b.state
+    st[:, bm.S_FN] = ds["bond_fn"].values
+    st[:, bm.S_FS:bm.S_FS + 3] = ds["bond_fs"].values
+    st[:, bm.S_MT] = np.where((mt * nrm).sum(1) >= 0.0, tmag, -tmag)
+    st[:, bm.S_MB:bm.S_MB + 3] = ds["bond_mb"].values
+    dead = ~live
+    st[dead] = 0.0
+    st[dead, bm.S_BREAK_STEP] = ds["bond_break_step"].values[dead]
+    st[dead, bm.S_BREAK_POS:bm.S_BREAK_POS + 3] = ds["bond_break_pos"].values[dead]
+    st[dead, bm.S_BREAK_MODE] = ds["bond_break_mode"].values[dead]
+    b.intact[:] = live
+    return b
 
 
 _BODY_FIELDS = {  # RigidBodies field: (units, per member)

@@ -67,7 +67,7 @@ def contact_network(sim) -> ContactNetwork:
 
     b = sim.bonds
     live = np.flatnonzero(b.intact != 0)
-    bi, bj = b.i[live], b.j[live]
+    bi, bj = b.i[live].astype(np.int64), b.j[live].astype(np.int64)  # (stored as int32)
     bpoint = (pos[bi] * rad[bj, None] + pos[bj] * rad[bi, None]) / (rad[bi] + rad[bj])[:, None]
     bforce = b.out[live, O_FORCE_I:O_FORCE_I + 3].copy()
 

@@ -114,12 +114,11 @@ def compute_forces(
     pair_forces(pos, vel, omega, radius, mass, inertia, species,
                 row_start, pair_j, hist, table, normal_model, rolling_model, dt,
                 force, torque)  # fmt: skip
-    (bond_i, bond_j, btable, fn, fs, mt, mb, intact, break_step, break_mode, break_pos, bout,
-     p_start, p_bond, p_side) = bonds  # fmt: skip
-    if bond_i.shape[0] > 0:
-        bond_forces(pos, vel, omega, radius, mass, inertia, bond_i, bond_j, btable, fn, fs, mt, mb,
-                    intact, break_step, break_mode, break_pos, bond_dt, step, bout)  # fmt: skip
-        gather_bond_forces(p_start, p_bond, p_side, bout, force, torque)
+    (i_start, bond_j, set_index, bsets, strength, bstate, intact, bout, j_start, j_bond) = bonds
+    if bond_j.shape[0] > 0:
+        bond_forces(pos, vel, omega, radius, mass, inertia, i_start, bond_j, set_index, bsets,
+                    strength, bstate, intact, bout, bond_dt, step, force, torque)  # fmt: skip
+        gather_bond_forces(j_start, j_bond, intact, bout, force, torque)
     exceed = particle_forces(pos, vel, omega, radius, mass, inertia, species,
                     jt_start, jt_pair, hist, force, torque,
                     wall_kind, wall_origin, wall_geom, wall_vel, wall_table, wall_hist, wall_flag,

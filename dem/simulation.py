@@ -402,8 +402,9 @@ class Simulation:
         bond centre ``position (k, 3)`` [m] at breakage, in bond order."""
         b = self.bonds
         k = np.flatnonzero(b.intact == 0)
-        return {"bond": k, "i": b.i[k], "j": b.j[k], "step": b.break_step[k],
-                "time": b.break_step[k] * self.dt, "mode": b.break_mode[k],
+        step = b.break_step[k]
+        return {"bond": k, "i": b.i[k].astype(np.int64), "j": b.j[k].astype(np.int64),
+                "step": step, "time": step * self.dt, "mode": b.break_mode[k],
                 "position": b.break_pos[k]}  # fmt: skip
 
     def contacts(self):

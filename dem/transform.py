@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from .bond_model import O_FORCE_I, O_TORQUE_J, S_BREAK_POS, S_FS, S_MB
 from .contact_laws import H_MR, H_XI
 from .multisphere import matrix_to_quaternion, quaternion_product
 
@@ -32,10 +33,16 @@ def transformed_copy(sim, rotation, translation, walls, gravity=None):
     t = np.asarray(translation, float).reshape(3)
     turn = lambda v: np.asarray(v, float) @ r.T  # noqa: E731
     b = sim.bonds
-    bonds = dataclasses.replace(b, fn=b.fn.copy(), fs=turn(b.fs), mt=turn(b.mt), mb=turn(b.mb),
-                                intact=b.intact.copy(), break_step=b.break_step.copy(),
-                                break_mode=b.break_mode.copy(), break_pos=turn(b.break_pos) + t,
-                                out=np.zeros_like(b.out))  # fmt: skip
+    # bond state rows: F_s and M_s turn (F_n and the twist along n are scalars); the break record
+    # of a broken bond holds its centre, a position; the last output rows turn too
+    live, dead = b.intact != 0, b.intact == 0
+    state, out = b.state.copy(), b.out.copy()
+    for c in (S_FS, S_MB):
+        state[live, c:c + 3] = turn(state[live, c:c + 3])
+    state[dead, S_BREAK_POS:S_BREAK_POS + 3] = turn(state[dead, S_BREAK_POS:S_BREAK_POS + 3]) + t
+    for c in (O_FORCE_I, O_TORQUE_J):
+        out[live, c:c + 3] = turn(out[live, c:c + 3])
+    bonds = dataclasses.replace(b, state=state, intact=b.intact.copy(), out=out)
     bodies = None
     if sim.bodies.n_bodies:
         rb = sim.bodies

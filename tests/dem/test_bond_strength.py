@@ -9,7 +9,7 @@ import pytest
 from scipy import stats
 
 from dem.bond_strength import weibull_scale, weibull_strengths
-from dem.bonds import make_bonds
+from dem.bonds import B_SIGMA_C, make_bonds
 
 N = 100_000
 
@@ -70,4 +70,5 @@ def test_per_bond_strengths_reach_the_bond_table():
     """make_bonds takes the drawn arrays, permuted with the bonds it sorts."""
     sig = weibull_strengths(3, 1e6, 5.0, 1)
     b = make_bonds([2, 1, 0], [3, 2, 1], np.ones(4), 1e9, 1e9, sig, 1e6)
-    np.testing.assert_array_equal(b.table[:, 2], sig[::-1])
+    np.testing.assert_array_equal(b.per_bond_table(np.ones(4))[:, B_SIGMA_C], sig[::-1])
+    assert b.strength.shape == (3, 2)  # scattered strengths are kept per bond

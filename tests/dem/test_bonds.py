@@ -16,6 +16,8 @@ from dem.bonds import (
     B_AREA,
     B_INERTIA,
     B_POLAR,
+    B_RADIUS,
+    B_SIGMA_C,
     BREAK_SHEAR,
     BREAK_TENSION,
     bond_critical_time_step,
@@ -48,6 +50,11 @@ def dimer(sigma_c=SIGMA_C, tau_c=TAU_C, damping=0.0):
     return pos, radius, np.full(2, m), np.full(2, ip), bonds
 
 
+def table(bonds, r=R):
+    """The expanded per-bond parameter table (B_* columns) of bonds between spheres of radius r."""
+    return bonds.per_bond_table(np.full(bonds.n_particles, r))
+
+
 def run_prescribed(vel, omega, n_steps, **kw):
     pos, radius, mass, inertia, bonds = dimer(**kw)
     out = integrate_bonded(pos, vel, omega, radius, mass, inertia, bonds, DT, n_steps,
@@ -60,11 +67,13 @@ def test_make_bonds_sorted_and_csr():
     b = make_bonds([3, 1, 0, 2], [0, 0, 2, 1], radius, SN, ST, [1.0, 2.0, 3.0, 4.0], TAU_C,
                    radius_multiplier=0.5)  # fmt: skip
     assert b.i.tolist() == [0, 0, 0, 1] and b.j.tolist() == [1, 2, 3, 2]
-    assert b.table[:, 2].tolist() == [2.0, 3.0, 1.0, 4.0]  # sigma_c permuted with the bonds
-    assert np.allclose(b.table[:, 4], [0.5, 0.5, 0.5, 0.5])  # R_B = lambda min(r_i, r_j)
-    assert b.p_start.tolist() == [0, 3, 5, 7, 8]
-    assert b.p_bond.tolist() == [0, 1, 2, 0, 3, 1, 3, 2]
-    assert b.p_side.tolist() == [0, 0, 0, 1, 0, 1, 1, 1]
+    t = b.per_bond_table(radius)
+    assert t[:, B_SIGMA_C].tolist() == [2.0, 3.0, 1.0, 4.0]  # sigma_c permuted with the bonds
+    assert np.allclose(t[:, B_RADIUS], [0.5, 0.5, 0.5, 0.5])  # R_B = lambda min(r_i, r_j)
+    # CSR: i side by ranges of the sorted bonds, j side as a list in bond order
+    assert b.i_start.tolist() == [0, 3, 4, 4, 4]
+    assert b.j_start.tolist() == [0, 0, 1, 3, 4]
+    assert b.j_bond.tolist() == [0, 1, 3, 2]
     with pytest.raises(ValueError):
         make_bonds([0, 1], [1, 0], radius, SN, ST, 1.0, 1.0)
 
@@ -73,8 +82,8 @@ def test_tension_stiffness_and_break():
     u = 2.0**-10  # relative separation speed [m s-1]: u dt / break stretch ~ 6e-4
     vel = np.array([[0.5 * u, 0, 0], [-0.5 * u, 0, 0]])
     out, bonds = run_prescribed(vel, np.zeros((2, 3)), 2000)
-    k = SN * bonds.table[0, B_AREA]
-    f_break = SIGMA_C * bonds.table[0, B_AREA]
+    k = SN * table(bonds)[0, B_AREA]
+    f_break = SIGMA_C * table(bonds)[0, B_AREA]
     assert k * u * DT < 1e-3 * f_break
     (ev,) = out.events
     assert ev["mode"] == BREAK_TENSION
@@ -94,8 +103,8 @@ def test_shear_stiffness_and_break():
     u = 2.0**-10
     vel = np.array([[0, 0.5 * u, 0], [0, -0.5 * u, 0]])
     out, bonds = run_prescribed(vel, np.zeros((2, 3)), 5000, sigma_c=BIG)
-    k = ST * bonds.table[0, B_AREA]
-    f_break = TAU_C * bonds.table[0, B_AREA]
+    k = ST * table(bonds)[0, B_AREA]
+    f_break = TAU_C * table(bonds)[0, B_AREA]
     (ev,) = out.events
     assert ev["mode"] == BREAK_SHEAR
     s = ev["step"]
@@ -110,8 +119,8 @@ def test_bending_moment_and_tension_break():
     w = 0.5  # [rad s-1]; relative rotation 2 w dt per step
     omega = np.array([[0, 0, w], [0, 0, -w]])
     out, bonds = run_prescribed(np.zeros((2, 3)), omega, 3000, tau_c=BIG)
-    ib = bonds.table[0, B_INERTIA]
-    rb = bonds.table[0, 4]
+    ib = table(bonds)[0, B_INERTIA]
+    rb = table(bonds)[0, B_RADIUS]
     assert ib == pytest.approx(math.pi * R**4 / 4, rel=1e-15)
     (ev,) = out.events
     assert ev["mode"] == BREAK_TENSION
@@ -129,10 +138,11 @@ def test_twisting_moment_and_shear_break():
     pos, radius, mass, inertia, bonds = dimer(sigma_c=BIG)
     out = integrate_bonded(pos, np.zeros((2, 3)), omega, radius, mass, inertia, bonds, DT, 200,
                            fixed=np.ones(2, bool))  # fmt: skip
-    jb = bonds.table[0, B_POLAR]
+    jb = table(bonds)[0, B_POLAR]
     assert jb == pytest.approx(math.pi * R**4 / 2, rel=1e-15)
     theta = 2 * w * DT * 200
-    np.testing.assert_allclose(bonds.mt[0], [-ST * jb * theta, 0, 0], rtol=1e-9)  # opposes the twist
+    # the twisting moment on i along n = +x (a signed scalar) opposes the twist
+    np.testing.assert_allclose(bonds.mt[0], -ST * jb * theta, rtol=1e-9)
     # continue to breakage: shear mode when |M_n| R_B / J reaches tau_c
     out = integrate_bonded(out.pos, out.vel, out.omega, radius, mass, inertia, bonds, DT, 5000,
                            fixed=np.ones(2, bool), first_step=201)  # fmt: skip
@@ -141,11 +151,11 @@ def test_twisting_moment_and_shear_break():
     s = ev["step"] - 201
     theta = 2 * w * DT * np.arange(201, ev["step"])
     np.testing.assert_allclose(out.mt[:s, 0] / theta, ST * jb, rtol=1e-9)
-    peak = out.mt[:s, 0].max() * bonds.table[0, 4] / jb
+    peak = out.mt[:s, 0].max() * table(bonds)[0, B_RADIUS] / jb
     assert abs(peak - TAU_C) < 1e-2 * TAU_C and peak < TAU_C
 
 
-def random_chain(seed=1, n=6):
+def random_chain(seed=1, n=6, sigma_c=BIG):
     rng = np.random.default_rng(seed)
     radius = R * rng.uniform(0.7, 1.3, n)
     x = np.concatenate([[0.0], np.cumsum(radius[:-1] + radius[1:])])
@@ -158,7 +168,7 @@ def random_chain(seed=1, n=6):
     omega = rng.normal(0, 10.0, (n, 3))
     ii = np.concatenate([np.arange(n - 1), [0]])
     jj = np.concatenate([np.arange(1, n), [2]])
-    bonds = make_bonds(ii, jj, radius, SN, ST, BIG, BIG, radius_multiplier=0.8, damping_ratio=0.1)
+    bonds = make_bonds(ii, jj, radius, SN, ST, sigma_c, BIG, radius_multiplier=0.8, damping_ratio=0.1)
     return pos, vel, omega, radius, mass, inertia, bonds
 
 
@@ -181,7 +191,7 @@ def test_newton_third_law_and_angular_momentum():
 def test_free_dimer_oscillation_frequency():
     pos, radius, mass, inertia, bonds = dimer()
     m_eff = mass[0] / 2
-    omega_n = math.sqrt(SN * bonds.table[0, B_AREA] / m_eff)
+    omega_n = math.sqrt(SN * table(bonds)[0, B_AREA] / m_eff)
     assert omega_n == pytest.approx(dimer_frequencies(R, mass[0], SN, ST)["normal"], rel=1e-12)
     period = 2 * math.pi / omega_n
     dt = period / 400
@@ -197,7 +207,7 @@ def test_free_dimer_oscillation_frequency():
     assert len(k) >= 4
     assert measured == pytest.approx(omega_n, rel=1e-2)
     assert measured == pytest.approx(omega_n, rel=1e-4)  # velocity Verlet: error ~ (w dt)^2 / 24
-    amp = -f.min() / (SN * bonds.table[0, B_AREA])
+    amp = -f.min() / (SN * table(bonds)[0, B_AREA])
     assert amp == pytest.approx(v0 / omega_n, rel=1e-3)
 
 
@@ -222,8 +232,8 @@ def test_determinism_bitwise_and_thread_count():
 
 def test_break_of_many_bonds_is_deterministic():
     def run():
-        pos, vel, omega, radius, mass, inertia, bonds = random_chain(seed=3, n=30)
-        bonds.table[:, 2] = 2e5  # weak in tension
+        # weak in tension
+        pos, vel, omega, radius, mass, inertia, bonds = random_chain(seed=3, n=30, sigma_c=2e5)
         out = integrate_bonded(pos, 10 * vel, omega, radius, mass, inertia, bonds, DT, 300)
         return out, bonds
 
@@ -232,15 +242,16 @@ def test_break_of_many_bonds_is_deterministic():
     assert np.array_equal(b1.break_step, b2.break_step) and np.array_equal(b1.break_pos, b2.break_pos)
     assert np.array_equal(o1.pos, o2.pos)
     broken = b1.intact == 0
-    assert np.all(b1.out[broken] == 0) and np.all(b1.fn[broken] == 0)
+    assert np.all(b1.out[broken] == 0) and np.all(b1.fn[broken] == 0) and np.all(b1.fs[broken] == 0)
+    assert np.all(b1.break_mode[broken] == BREAK_TENSION) and np.all(b1.break_step[~broken] == -1)
 
 
 def test_bond_critical_time_step():
     pos, radius, mass, inertia, bonds = dimer()
     dts = bond_critical_time_step(radius, mass, inertia, bonds)
-    a = bonds.table[0, B_AREA]
+    a = table(bonds)[0, B_AREA]
     assert dts["translational"] == pytest.approx(math.sqrt(mass[0] / (SN * a)), rel=1e-12)
-    k_rot = max(SN * bonds.table[0, B_INERTIA], ST * bonds.table[0, B_POLAR]) + ST * a * R**2
+    k_rot = max(SN * table(bonds)[0, B_INERTIA], ST * table(bonds)[0, B_POLAR]) + ST * a * R**2
     assert dts["rotational"] == pytest.approx(math.sqrt(inertia[0] / k_rot), rel=1e-12)
     assert dts["critical"] == min(dts["translational"], dts["rotational"])
     # the free-dimer normal mode is stable with a step of 0.2 x the estimate
@@ -250,7 +261,7 @@ def test_bond_critical_time_step():
 def test_bond_damping_logarithmic_decrement():
     beta = 0.05
     pos, radius, mass, inertia, bonds = dimer(damping=beta)
-    omega_n = math.sqrt(SN * bonds.table[0, B_AREA] / (mass[0] / 2))
+    omega_n = math.sqrt(SN * table(bonds)[0, B_AREA] / (mass[0] / 2))
     dt = 2 * math.pi / omega_n / 400
     vel = np.array([[5e-4, 0, 0], [-5e-4, 0, 0]])
     out = integrate_bonded(pos, vel, np.zeros((2, 3)), radius, mass, inertia, bonds, dt, 2000)

@@ -116,6 +116,83 @@ def test_checkpoint_resume_with_bonds_is_bitwise(tmp_path):
     assert a.records["intact_bonds"] == c.records["intact_bonds"]
 
 
+def _rewrite_in_table_layout(src, dst, sim):
+    """Rewrite a checkpoint's bonds in the layout before the compact one (a 9-column parameter
+    table per bond, the twisting moment as a vector along n, a separate break log)."""
+    import xarray as xr
+
+    with xr.open_dataset(src) as f:
+        ds = f.load()
+    with xr.open_dataset(src, group="records") as g:
+        rec = g.load()
+    b = sim.bonds
+    d = sim.positions[b.i] - sim.positions[b.j]
+    nrm = d / np.sqrt((d * d).sum(1))[:, None]
+    ds = ds.drop_vars([v for v in ds.data_vars if v.startswith("bond_") and v not in ("bond_i", "bond_j")])
+    xyz = ("bond", "xyz")
+    ds = ds.assign(bond_table=(("bond", "bond_param"), b.per_bond_table(sim.radii)),
+                   bond_fn=(("bond",), b.fn), bond_fs=(xyz, b.fs), bond_mt=(xyz, b.mt[:, None] * nrm),
+                   bond_mb=(xyz, b.mb), bond_intact=(("bond",), b.intact),
+                   bond_break_step=(("bond",), b.break_step), bond_break_mode=(("bond",), b.break_mode),
+                   bond_break_pos=(xyz, b.break_pos))  # fmt: skip
+    ds.encoding.pop("unlimited_dims", None)
+    ds.to_netcdf(dst)
+    rec.to_netcdf(dst, mode="a", group="records")
+
+
+def test_checkpoint_in_the_old_bond_layout_is_converted(tmp_path):
+    """A checkpoint written with the per-bond parameter table layout loads into the compact
+    one: same parameters, state (the twist as the signed scalar along n, to rounding) and
+    break log, and the run continues as the original (not bitwise: the arithmetic differs)."""
+    pos = [[0.0, 0.0, 0.0], [2 * R, 0.0, 0.0], [R, 1.7 * R, 0.0], [R, 0.6 * R, 1.6 * R]]
+    radii = [R, R, 0.9 * R, 1.1 * R]
+    rng = np.random.default_rng(5)
+    bonds = make_bonds([0, 0, 1, 0, 1, 2], [1, 2, 2, 3, 3, 3], radii, SN, ST,
+                       [4e6, 4e6, 4e6, 4e6, 4e6, 1e3], 4e6, damping_ratio=0.1)  # fmt: skip
+    sim = Simulation(pos, radii, [0] * 4, [material()], time_step=1e-7, gravity=(0, 0, 0),
+                     velocities=rng.normal(0, 0.3, (4, 3)),
+                     angular_velocities=rng.normal(0, 3e3, (4, 3)), bonds=bonds)  # fmt: skip
+    sim.run(1500)
+    assert 0 < sim.bonds.intact.sum() < 6  # some broke, some did not
+    sim.save_checkpoint(tmp_path / "new.nc")
+    _rewrite_in_table_layout(tmp_path / "new.nc", tmp_path / "old.nc", sim)
+    old = Simulation.load_checkpoint(tmp_path / "old.nc")
+    a, b = sim.bonds, old.bonds
+    np.testing.assert_allclose(b.per_bond_table(sim.radii), a.per_bond_table(sim.radii), rtol=1e-15)
+    for name in ("intact", "fn", "fs", "mb", "break_step", "break_mode", "break_pos"):
+        np.testing.assert_array_equal(getattr(b, name), getattr(a, name))
+    np.testing.assert_allclose(b.mt, a.mt, rtol=1e-15)
+    sim.run(500)
+    old.run(500)
+    np.testing.assert_allclose(old.positions, sim.positions, rtol=0, atol=1e-12 * R)
+    np.testing.assert_array_equal(old.bonds.intact, sim.bonds.intact)
+
+
+def test_bond_memory_is_at_most_a_contact_history_row():
+    """'Bonds must not cost more than the contacts they replace': the per-bond arrays take at
+    most the 144 B of a contact-history row (16 floats + pair_j + jt_pair), with one strength
+    per parameter set and with Weibull-scattered strengths kept per bond."""
+    n = 1000
+    rng = np.random.default_rng(0)
+    i = rng.integers(0, n, 4000)
+    j = (i + rng.integers(1, n, 4000)) % n
+    key = np.unique(np.sort(np.stack([i, j], 1), 1), axis=0)
+    radii = np.full(n, R)
+
+    def bytes_per_bond(b):
+        per_bond = (b.j, b.j_bond, b.set_index, b.strength, b.state, b.intact, b.out)
+        return sum(a.nbytes for a in per_bond) / b.n_bonds
+
+    uniform = make_bonds(key[:, 0], key[:, 1], radii, SN, ST, 3e3, 1e4, damping_ratio=0.1)
+    assert uniform.sets.shape[0] == 1 and uniform.strength.shape == (0, 2)
+    assert bytes_per_bond(uniform) <= 144
+    sig = rng.weibull(5.0, len(key)) * 3e3
+    scattered = make_bonds(key[:, 0], key[:, 1], radii, SN, ST, sig, 1e4, damping_ratio=0.1)
+    assert scattered.strength.shape == (len(key), 2)
+    assert bytes_per_bond(scattered) <= 144
+    np.testing.assert_array_equal(scattered.sigma_tau()[0], sig[np.lexsort((key[:, 1], key[:, 0]))])
+
+
 def test_time_step_above_the_bond_limit_is_refused():
     """A step above sqrt(m / (S_n A)) (physics §2.4) is refused at set-up with a suggestion
     (a stiff bond, S_n = 1e14 N m-3, so that the bond and not the Rayleigh time limits)."""
