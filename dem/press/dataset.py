@@ -45,6 +45,19 @@ def _tablets(progress: dict) -> list[tuple[str, dict]]:
     return rows
 
 
+def _volume_reduction(rows) -> np.ndarray:
+    """Kawakita volume reduction of the compaction and unloading records from the first
+    compaction record with upper punch force > 0 on (NaN elsewhere: ejection moves both punches)."""
+    comp, unl = STAGES.index("compaction"), STAGES.index("unloading")
+    first = next((k for k, r in enumerate(rows) if r["stage"] == comp and r["upper_punch_force"] > 0), None)
+    c = np.full(len(rows), math.nan)
+    if first is not None:
+        v = np.array([r["tablet_volume"] for r in rows], float)
+        keep = np.array([r["stage"] in (comp, unl) for r in rows]) & (np.arange(len(rows)) >= first)
+        c[keep] = (v[first] - v[keep]) / v[first]
+    return c
+
+
 def _stages(progress: dict) -> dict:
     rows = [r for r in progress["rows"] if r["stage"] == STAGES.index("compaction")]
     if len(rows) < 12:
@@ -73,6 +86,10 @@ def press_dataset(progress: dict, parameters: dict | None = None, attrs: dict | 
             vals = np.array([r.get(key, math.nan) for r in rows])
             units, long = UNITS.get(key, ("1", "intact bonds between species " + key[len("intact_bonds_"):]))
             data[key] = (("record",), vals, {"units": units, "long_name": long})
+    if rows and "tablet_volume" in data:
+        data["volume_reduction"] = (("record",), _volume_reduction(rows), {
+            "units": "1", "long_name": "(V0 - V) / V0 in compaction and unloading, V0 the cavity "
+            "volume at the first loaded compaction record"})  # fmt: skip
     tablets = _tablets(progress)
     for key, (units, long) in TABLET_FIELDS.items():
         vals = np.array([float(res.get(key, math.nan)) for _, res in tablets])
