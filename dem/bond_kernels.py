@@ -70,9 +70,28 @@ from .bond_model import (
     SET_ST,
     SET_TAU_C,
 )
-from .jit import parallel_kernel
+from .jit import kernel, parallel_kernel
 
 __all__ = ["bond_forces", "gather_bond_forces"]
+
+
+@kernel
+def to_bond_plane(x, y, z, nx, ny, nz):
+    """The vector (x, y, z) projected onto the plane normal to the unit n and rescaled to its
+    old magnitude (the "rotate" of physics §2.1); unchanged if zero or parallel to n."""
+    mag2 = x * x + y * y + z * z
+    if mag2 > 0.0:
+        p = x * nx + y * ny + z * nz
+        x -= p * nx
+        y -= p * ny
+        z -= p * nz
+        q2 = x * x + y * y + z * z
+        if q2 > 0.0:
+            f = math.sqrt(mag2 / q2)
+            x *= f
+            y *= f
+            z *= f
+    return x, y, z
 
 
 @parallel_kernel
@@ -152,32 +171,8 @@ def bond_forces(
             jb = 0.5 * ar2
 
             # rotate the stored vectors into the current bond frame, keeping their magnitude
-            sx, sy, sz = state[b, S_FS], state[b, S_FS + 1], state[b, S_FS + 2]
-            mag2 = sx * sx + sy * sy + sz * sz
-            if mag2 > 0.0:
-                p = sx * nx + sy * ny + sz * nz
-                sx -= p * nx
-                sy -= p * ny
-                sz -= p * nz
-                q2 = sx * sx + sy * sy + sz * sz
-                if q2 > 0.0:
-                    f = math.sqrt(mag2 / q2)
-                    sx *= f
-                    sy *= f
-                    sz *= f
-            bx, by, bz = state[b, S_MB], state[b, S_MB + 1], state[b, S_MB + 2]
-            mag2 = bx * bx + by * by + bz * bz
-            if mag2 > 0.0:
-                p = bx * nx + by * ny + bz * nz
-                bx -= p * nx
-                by -= p * ny
-                bz -= p * nz
-                q2 = bx * bx + by * by + bz * bz
-                if q2 > 0.0:
-                    f = math.sqrt(mag2 / q2)
-                    bx *= f
-                    by *= f
-                    bz *= f
+            sx, sy, sz = to_bond_plane(state[b, S_FS], state[b, S_FS + 1], state[b, S_FS + 2], nx, ny, nz)
+            bx, by, bz = to_bond_plane(state[b, S_MB], state[b, S_MB + 1], state[b, S_MB + 2], nx, ny, nz)
             tw = state[b, S_MT]  # signed twist along n: turns with n, keeping magnitude and sign
 
             # increments (§2.1)
