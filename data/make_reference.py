@@ -10,7 +10,7 @@ tabletability from 4 branch pressures + the target); the run's tablets and loadi
 format (:mod:`calibration.measured`, ``data/README.md``) with their provenance in
 ``metadata.yaml``.  The run files go to ``results/reference/`` (untracked).
 
-    python data/make_reference.py                 # run all three (~15 min on one core), write
+    python data/make_reference.py                 # run all three (~25 min of CPU), write
     python data/make_reference.py --jobs 2        # two runs at a time
     python data/make_reference.py --reuse         # reuse results/reference/<m>.nc if its config
                                                   # hash matches the template (noise only)
@@ -54,7 +54,8 @@ NOISE = {  # coefficients of variation of the multiplicative Gaussian noise, x (
     "volume_reduction_replicate": 0.02,  # per replicate curve (fill-weight variation)
     "volume_reduction_point": 0.005,  # per sample of a curve
 }
-COMPRESSIBILITY_POINTS = 30  # samples per replicate curve, evenly spaced in pressure
+COMPRESSIBILITY_POINTS = (20, 20)  # samples per replicate curve: even in C (as a simulator samples in time
+# at constant punch speed: dense where the bed collapses at low pressure), and even in pressure
 NAMES = {
     "pgs": "PGS (pregelatinised starch, Starch 1500 type): SYNTHETIC reference (TabletDEM)",
     "mcc": "MCC (microcrystalline cellulose, Avicel PH-102 type): SYNTHETIC reference (TabletDEM)",
@@ -83,7 +84,8 @@ REDUCTIONS = [
     "pressures 0.025-0.125 MPa (press_small.yaml: 0.2 MPa): MCC reached the engine's overlap limit (a "
     "primary overlapping by 50 % of its radius) at 0.17 MPa; at G / 100 they stand for 2.5-12.5 MPa at "
     "the published moduli (stress scales with G at equal strain)",
-    "ejection at 0.5 m/s (press_small.yaml: 0.1 m/s): ejection dominates the cost per tablet",
+    "blend only: numerics.max_overlap_fraction 0.7 instead of 0.5: the bed reached 50 % at 0.11 MPa in "
+    "compaction at a low kinetic energy (plastic EEPA contacts under the PGS-MCC pull-off, not a blow-up)",
 ]
 
 
@@ -111,8 +113,9 @@ def run_template(material: str, reuse: bool) -> dict:
         with xr.open_dataset(out) as ds:
             same = ds.attrs.get("config_sha256") == sha
         if same:
-            wall = json.loads(info.read_text())["wall_time"] if info.is_file() else _progress_wall(out)
-            return {"path": out, "wall_time": wall, "reused": True}
+            saved = json.loads(info.read_text()) if info.is_file() else {}
+            wall = saved.get("wall_time", _progress_wall(out))
+            return {"path": out, "wall_time": wall, "reused": True, "note": saved.get("note", "one thread")}
         print(f"{material}: {out} is from another template version; running again", flush=True)
     RUNS.mkdir(parents=True, exist_ok=True)
     work = out.with_name(out.name + ".work")
@@ -173,7 +176,8 @@ def make_material(index: int, material: str, run: dict) -> dict:
     thick = ds["tablet_thickness"].values[order]
     # the loading curve on an even pressure grid
     pc, c = res["compaction_pressure"], res["volume_reduction"]
-    grid = np.linspace(pc[0], pc[-1], COMPRESSIBILITY_POINTS)
+    n_c, n_p = COMPRESSIBILITY_POINTS
+    grid = np.unique(np.r_[np.interp(np.linspace(0.0, c[-1], n_c), c, pc), np.linspace(pc[0], pc[-1], n_p)])
     c_grid = np.interp(grid, pc, c)
     loaded, _ = volume_reduction(ds)  # the bed when the upper punch first carries load: V0
     fill_phi = float(ds["solid_fraction"].values[loaded[0]]) if loaded.size else math.nan
@@ -220,9 +224,11 @@ def make_material(index: int, material: str, run: dict) -> dict:
                    "are public."),  # fmt: skip
         "description": ("Tabletability: the tablets of one loading run (4 tabletability branches + the "
                         "target), each replicate a fresh noise draw of the same tablets (one packing). "
-                        "Compressibility: the run's loading curve (upper punch pressure envelope, V0 at "
-                        f"the first loaded record) at {COMPRESSIBILITY_POINTS} even pressures, per "
-                        "replicate a noise draw.  Pressures are at G / 100 (see reductions)."),  # fmt: skip
+                        "Compressibility: the run's loading curve (upper punch pressure envelope with the "
+                        "tablets' peak states, V0 at the first loaded record) at "
+                        f"{COMPRESSIBILITY_POINTS[0]} pressures even in C and {COMPRESSIBILITY_POINTS[1]} "
+                        "even in pressure, per replicate a noise draw.  Pressures are at G / 100 (see "
+                        "reductions)."),  # fmt: skip
         "die_diameter": tool["diameter"],
         "punch": {"shape": "concave", "cup_radius": tool["cup_radius"]} if "cup_radius" in tool
                  else {"shape": "flat"},  # fmt: skip
@@ -259,7 +265,9 @@ def make_material(index: int, material: str, run: dict) -> dict:
                            "calibration_scale": "dem/examples/press_small.yaml: 25 um primaries, 1940 "
                                                 "primaries, seed 11"},  # fmt: skip
             "run": {"time_step": f"{solids['time_step']:g} s", "wall_time_s": round(run["wall_time"], 1),
+                    "wall_time_note": run.get("note", "one thread"),
                     "threads": 1, "date": date.today().isoformat(), "tablets": len(p),
+                    "strength_source": res["strength_source"],
                     "warnings": json.loads(ds.attrs.get("warnings", "[]"))},  # fmt: skip
             "noise_free": {"tablet_pressure_MPa": [round(float(v) / 1e6, 6) for v in p],
                            "tensile_strength_kPa": [round(float(v) / 1e3, 6) for v in s],

@@ -51,7 +51,7 @@ def test_bundled_reference_set(reference):
         np.testing.assert_allclose(tab.pressure, np.array(prov["noise_free"]["tablet_pressure_MPa"]) * 1e6,
                                    rtol=0.03)  # fmt: skip
         assert np.all(np.abs(tab.strength_mean / truth - 1) < 0.15)
-        assert len(comp.pressure) == 30 and comp.c_mean[0] == 0 and 0.2 < comp.c_mean[-1] < 0.95
+        assert 30 <= len(comp.pressure) <= 40 and comp.c_mean[0] == 0 and 0.2 < comp.c_mean[-1] < 0.95
         assert np.all(np.isfinite(comp.c_std[1:]))
 
 
@@ -301,6 +301,10 @@ def test_simulator_export_to_compressibility(tmp_path):
                                  contact_force=1.0)
     np.testing.assert_allclose(cur3.volume_reduction, cur.volume_reduction, atol=1e-9)
     np.testing.assert_allclose(cur3.solid_fraction, m / (rho_t * A * gap[cur.rows - 2]), rtol=1e-6)
+    # concave punches: the two cups add to the in-die volume
+    cur4 = from_simulator_export(path, D, fill_height=8e-3, contact_force=1.0, cup_radius="12 mm")
+    h = 12e-3 - math.sqrt(12e-3**2 - (D / 2) ** 2)
+    assert cur4.v0 == pytest.approx(A * gap[first] + 2 * math.pi * h * (3 * (D / 2) ** 2 + h**2) / 6)
     # written in the format, it reads back
     write_compressibility(tmp_path / "compressibility.csv", [cur.curve()])
     back = read_compressibility(tmp_path / "compressibility.csv")

@@ -60,7 +60,14 @@ def run_file(tmp_path_factory):
     res = {name: {"max_pressure": p, "tensile_strength": s, "hardness": s * 1e-6,
                   "min_thickness": H0 * (1 - float(c_of_p(p)))}
            for name, (p, s) in TABLETS.items()}  # fmt: skip
-    res["branch 100000"]["tensile_strength"] = math.nan  # a failed hardness test: left out
+    # a hardness test the engine saw no break in: a crack at 10 um (force 2 mN -> 0.8 mN), then the
+    # plates re-load the pieces; the first break comes from the stored curve
+    x = np.arange(1, 61) * 1e-6
+    f = np.where(x <= 10e-6, 2e-3 * x / 10e-6, np.where(x <= 14e-6, 0.8e-3, 0.8e-3 + 300.0 * (x - 14e-6)))
+    res["branch 100000"].update(tensile_strength=math.nan, hardness=math.nan, tablet_diameter=1.2e-3,
+                                tablet_thickness=4e-4, hardness_curve={"displacement": x.tolist(),
+                                                                      "force": f.tolist(),
+                                                                      "intact_bonds": [0] * 60})  # fmt: skip
     progress = {"rows": _rows(), "results": res.pop("main"), "warnings": [],
                 "branches": {k.split()[1]: v for k, v in res.items()}}  # fmt: skip
     ds = press_dataset(progress, {"shear_modulus": (1e7, "Pa")}, {"seed": 1})
@@ -70,9 +77,17 @@ def run_file(tmp_path_factory):
     return path
 
 
+def test_first_break_from_the_curve(run_file):
+    r = responses_from_run(run_file, [])
+    k = r["tablet"].index("branch 100000 Pa")
+    assert r["strength_source"] == ["engine", "first_break", "engine", "engine"]
+    assert r["hardness"][k] == pytest.approx(2e-3)  # the peak before the drop, not the later re-load
+    assert r["tensile_strength"][k] == pytest.approx(2 * 2e-3 / (math.pi * 1.2e-3 * 4e-4))  # Fell-Newton
+
+
 def test_tabletability_points_sorted_and_gridded(run_file):
     grid = np.array([2e4, 5e4, 7.5e4, 1.75e5, 2e5, 2.5e5])
-    r = responses_from_run(run_file, grid)
+    r = responses_from_run(run_file, grid, first_breaks=False)
     assert r["tablet"] == ["branch 50000 Pa", "branch 150000 Pa", "main"]  # sorted, NaN strength dropped
     np.testing.assert_allclose(r["tablet_pressure"], [5e4, 1.5e5, 2e5])
     np.testing.assert_allclose(r["tensile_strength"], [300.0, 1100.0, 1500.0])

@@ -14,8 +14,8 @@
 # (0.75-1.5 mm; 10 granules do not fit in 0.65 mm): a layered, not a mixed, fill, in a die
 # 1.6 mm high instead of 1.4 mm.
 # Reductions (as press_small.yaml): shear moduli / 100, pull-off forces / 400 (see below), mass
-# scaling 100, bond strengths sigma_c 3 kPa, tau_c 10 kPa (the source gives none), tool walls as
-# press_small.yaml, ejection at 0.5 m/s.  Finer than press_small.yaml: primaries of radius 22 um
+# scaling 100, bond strengths sigma_c 3 kPa, tau_c 10 kPa (the source gives none), tool walls and
+# stage speeds as press_small.yaml.  Finer than press_small.yaml: primaries of radius 22 um
 # instead of 25 um; seed 2029 instead of 11.
 # Pull-off forces: published / 400, as dem/examples/press_small.yaml actually does (its PGS
 #   f0 = -2.3e-5 N = -0.0092 N / 400: the shear-modulus factor 100 and a further 1/4 carried over
@@ -27,12 +27,19 @@
 # Pressures 0.025-0.125 MPa (press_small.yaml: 0.2 MPa): MCC at f0 / 400 reached the engine's
 #   overlap limit (a primary overlapping by 50 % of its radius) at 0.17 MPa; the same range for
 #   all three materials.  At G / 100 they stand for 2.5-12.5 MPa at the published moduli.
+# hardness.max_travel 0.1 mm (default D / 2 = 0.6 mm): an MCC tablet cracks at ~12 um of plate
+#   travel (the force drops by half) but the plates re-load the sticky pieces within the engine's
+#   1 % D drop span, so the engine sees no break and crushes on for 0.6 mm (400 s a tablet);
+#   calibration.responses takes the first break from the stored curve instead.
+# max_overlap_fraction 0.7 instead of 0.5 (the engine's guard): this bed reached 50 % at 0.11 MPa
+#   in compaction with a low kinetic energy (1e-8 J): plastic EEPA contacts (lambda_p 0.85-0.9)
+#   under the PGS-MCC pull-off, not a numerical blow-up.
 seed: 2029
 threads: 1
 time_step: 2e-7 s             # the PGS-MCC pull-off is 1.6x the MCC one (mcc.yaml: 2.5e-7 s)
 gravity: 9.81 m/s2
 contact: {normal: eepa, rolling: constant_torque}
-numerics: {max_overlap_fraction: 0.5}
+numerics: {max_overlap_fraction: 0.7}   # 0.5 (press_small.yaml) was reached at 0.11 MPa, see header
 
 species:
   - name: pgs
@@ -102,9 +109,9 @@ press:
     target_pressure: 0.125 MPa
     branch_pressures: [0.025 MPa, 0.05 MPa, 0.075 MPa, 0.1 MPa]
   unloading: {speed: 0.05 m/s}
-  ejection: {speed: 0.5 m/s}
+  ejection: {speed: 0.1 m/s}
   rest: {time: 1 ms}
-  hardness: {plate_speed: 0.025 m/s}
+  hardness: {plate_speed: 0.025 m/s, max_travel: 0.1 mm}   # see header
   record_interval: 0.2 ms
   check_every: 25
   snapshots: []

@@ -15,7 +15,6 @@
 #     press_small.yaml.
 # Finer than press_small.yaml (the calibration scale): primaries of radius 22 um instead of 25 um
 # in granules of the same size (~1.45x the primaries); seed 2028 instead of 11.
-# Ejection at 0.5 m/s (press_small.yaml: 0.1 m/s): ejection dominates the cost of a tablet.
 # Pull-off forces: published / 400, as dem/examples/press_small.yaml actually does (its PGS
 #   f0 = -2.3e-5 N = -0.0092 N / 400: the shear-modulus factor 100 and a further 1/4 carried over
 #   from a 0.1 mm-sphere case, benchmarks/README.md), so that the PGS value equals the calibration
@@ -26,6 +25,10 @@
 # Pressures 0.025-0.125 MPa (press_small.yaml: 0.2 MPa): MCC at f0 / 400 reached the engine's
 #   overlap limit (a primary overlapping by 50 % of its radius) at 0.17 MPa; the same range for
 #   all three materials.  At G / 100 they stand for 2.5-12.5 MPa at the published moduli.
+# hardness.max_travel 0.1 mm (default D / 2 = 0.6 mm): an MCC tablet cracks at ~12 um of plate
+#   travel (the force drops by half) but the plates re-load the sticky pieces within the engine's
+#   1 % D drop span, so the engine sees no break and crushes on for 0.6 mm (400 s a tablet);
+#   calibration.responses takes the first break from the stored curve instead.
 seed: 2028
 threads: 1
 time_step: 2.5e-7 s           # PGS at a like f0 (-9.2e-5 N) ran at 4e-7 s; lambda_p 0.9: k2 = 10 k1
@@ -74,9 +77,9 @@ press:
     target_pressure: 0.125 MPa
     branch_pressures: [0.025 MPa, 0.05 MPa, 0.075 MPa, 0.1 MPa]
   unloading: {speed: 0.05 m/s}
-  ejection: {speed: 0.5 m/s}
+  ejection: {speed: 0.1 m/s}
   rest: {time: 1 ms}
-  hardness: {plate_speed: 0.025 m/s}
+  hardness: {plate_speed: 0.025 m/s, max_travel: 0.1 mm}   # see header
   record_interval: 0.2 ms
   check_every: 25
   snapshots: []

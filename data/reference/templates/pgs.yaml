@@ -14,7 +14,6 @@
 #     press_small.yaml.
 # Finer than press_small.yaml (the calibration scale): primaries of radius 22 um instead of 25 um
 # in granules of the same size (~1.45x the primaries); seed 2027 instead of 11.
-# Ejection at 0.5 m/s (press_small.yaml: 0.1 m/s): ejection dominates the cost of a tablet.
 # Pull-off forces: published / 400, as dem/examples/press_small.yaml actually does (its PGS
 #   f0 = -2.3e-5 N = -0.0092 N / 400: the shear-modulus factor 100 and a further 1/4 carried over
 #   from a 0.1 mm-sphere case, benchmarks/README.md), so that the PGS value equals the calibration
@@ -27,7 +26,7 @@
 #   all three materials.  At G / 100 they stand for 2.5-12.5 MPa at the published moduli.
 seed: 2027
 threads: 1
-time_step: 4e-7 s            # 8e-7 s (press_small.yaml): unstable at 20 um primaries; 5e-7 s: at unloading
+time_step: 4e-7 s            # 8e-7 s (press_small.yaml) went unstable (20 um primaries, f0 -9.2e-5 N)
 gravity: 9.81 m/s2
 contact: {normal: eepa, rolling: constant_torque}
 numerics: {max_overlap_fraction: 0.5}
@@ -73,7 +72,7 @@ press:
     target_pressure: 0.125 MPa
     branch_pressures: [0.025 MPa, 0.05 MPa, 0.075 MPa, 0.1 MPa]
   unloading: {speed: 0.05 m/s}
-  ejection: {speed: 0.5 m/s}
+  ejection: {speed: 0.1 m/s}
   rest: {time: 1 ms}
   hardness: {plate_speed: 0.025 m/s}
   record_interval: 0.2 ms
