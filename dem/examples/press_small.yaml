@@ -4,7 +4,9 @@
 # minute on one core once Numba's cache is warm (benchmarks/press_small.py measures it).
 #
 # Documented reductions for speed (a demonstration, not a calibrated PGS model):
-#   * shear modulus 1e7 Pa instead of 1.0e9 Pa (100x softer), pull-off forces scaled with it;
+#   * shear modulus 1e7 Pa instead of 1.0e9 Pa (100x softer); pull-off force -2.3e-5 N, the
+#     source's -0.0092 N divided by 400 (100 for the modulus, 4 more as in the bonded-compaction
+#     benchmark, which scaled compaction_small's value from 0.1 mm to 25 um primaries);
 #   * mass scaling 100 (densities x 100): dt 10x larger; gravity is not compensated, the weight
 #     (~1e-7 N a primary) stays far below the adhesion (2.3e-5 N) and the bond strength
 #     (6e-6 N), so the fill is unaffected; the run reports the inertial number;
