@@ -1,0 +1,17 @@
+rule optimise_parameters:
+    """NSGA-II on the surrogates (tabletability and compressibility misfits); knee point."""
+    input:
+        models="results/surrogate/{material}.pkl",
+        measured=get_measured_files,
+    output:
+        optimised="results/optimise/{material}.nc",
+    log:
+        "logs/optimise/{material}.log",
+    params:
+        material=get_material,
+        measured_data=lambda wildcards: project_path(config["measured_data"]),
+        measured_name=lambda wildcards: get_measured_name(wildcards.material),
+    conda:
+        "../envs/tabletdem.yaml"
+    script:
+        "../scripts/optimise_parameters.py"

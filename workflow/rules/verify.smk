@@ -1,0 +1,32 @@
+rule run_verification:
+    """A real press run at the chosen parameters (same scale and seed as the design runs)."""
+    input:
+        optimised="results/optimise/{material}.nc",
+        template=get_template,
+    output:
+        run="results/verify/{material}/run.nc",
+    log:
+        "logs/verify/{material}/run.log",
+    params:
+        material=get_material,
+        work=lambda wildcards: f"results/verify/{wildcards.material}/run.work",
+    threads: 1
+    conda:
+        "../envs/tabletdem.yaml"
+    script:
+        "../scripts/run_verification.py"
+
+
+rule compare_verification:
+    """The verification run against the surrogate's prediction and the measurements."""
+    input:
+        run="results/verify/{material}/run.nc",
+        optimised="results/optimise/{material}.nc",
+    output:
+        comparison="results/verify/{material}.nc",
+    log:
+        "logs/verify/{material}/compare.log",
+    conda:
+        "../envs/tabletdem.yaml"
+    script:
+        "../scripts/compare_verification.py"

@@ -1,0 +1,23 @@
+"""Rule collect_dataset: results/dataset.nc from every stage of every material."""
+
+import sys
+
+sys.stderr = sys.stdout = open(snakemake.log[0], "w")  # noqa: F821
+
+import xarray as xr  # noqa: E402
+
+from calibration.pipeline.collect import collect_dataset  # noqa: E402
+from calibration.pipeline.io import write_netcdf  # noqa: E402
+from calibration.pipeline.settings import provenance  # noqa: E402
+
+sm = snakemake  # noqa: F821
+stages = ("design", "responses", "surrogate", "optimised", "verification")
+parts = {}
+for k, material in enumerate(sm.params.materials):
+    parts[material] = []
+    for stage in stages:
+        with xr.open_dataset(sm.input[stage][k]) as ds:
+            parts[material].append(ds.load())
+dataset = collect_dataset(parts, sm.config, provenance(sm.params.root))
+write_netcdf(dataset, sm.output.dataset)
+print(dataset)
