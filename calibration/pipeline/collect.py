@@ -35,12 +35,21 @@ def material_dataset(name: str, space, design, responses, surrogate, optimised, 
     ds["role"] = design["role"].reset_coords(drop=True) if "role" in design.coords else design["role"]
     for p in space:
         ds[f"design_{p.name}"] = design[p.name].assign_attrs(long_name=f"design value of {p.name}")
-        ds[f"bounds_{p.name}"] = xr.DataArray([p.low, p.high], dims="bound", attrs={
-            "units": p.units, "long_name": f"calibration bounds of {p.name}"})  # fmt: skip
-    ds["parameter_scale"] = ("parameter", np.array([p.scale for p in space], object),
-                             {"long_name": "linear or log map to the unit cube"})  # fmt: skip
-    ds["parameter_target"] = ("parameter", np.array([p.target for p in space], object),
-                              {"long_name": "field of the DEM run config the parameter sets"})  # fmt: skip
+        ds[f"bounds_{p.name}"] = xr.DataArray(
+            [p.low, p.high],
+            dims="bound",
+            attrs={"units": p.units, "long_name": f"calibration bounds of {p.name}"},
+        )
+    ds["parameter_scale"] = (
+        "parameter",
+        np.array([p.scale for p in space], object),
+        {"long_name": "linear or log map to the unit cube"},
+    )
+    ds["parameter_target"] = (
+        "parameter",
+        np.array([p.target for p in space], object),
+        {"long_name": "field of the DEM run config the parameter sets"},
+    )
     for part in (responses, surrogate, optimised, verification):
         part = part.drop_vars([c for c in ("role",) if c in part.coords])
         for k, v in part.data_vars.items():
@@ -48,7 +57,9 @@ def material_dataset(name: str, space, design, responses, surrogate, optimised, 
     ds = ds.drop_vars([c for c in ds.coords if c not in ds.dims and c != "role"], errors="ignore")
     for dim in INDEX_DIMS:
         if dim in ds.dims:
-            ds = ds.assign_coords({dim: (dim, np.arange(ds.sizes[dim]), {"units": "1", "long_name": f"{dim} index"})})
+            ds = ds.assign_coords(
+                {dim: (dim, np.arange(ds.sizes[dim]), {"units": "1", "long_name": f"{dim} index"})}
+            )
     ds["bound"] = ("bound", ["low", "high"])
     return ds
 
@@ -79,38 +90,51 @@ def collect_dataset(parts: dict, config: dict, provenance: dict) -> xr.Dataset:
         space = parameter_space(config["materials"][name])
         per.append(material_dataset(name, space, *stages).expand_dims(material=[name]))
     names = list(dict.fromkeys(p for m in parts for p in parameter_space(config["materials"][m]).names))
-    ds = xr.concat(per, dim="material", join="outer", data_vars="all", coords="different", compat="equals",
-                   fill_value=np.nan)  # fmt: skip
+    ds = xr.concat(
+        per,
+        dim="material",
+        join="outer",
+        data_vars="all",
+        coords="different",
+        compat="equals",
+        fill_value=np.nan,
+    )
     ds = _fill_strings(ds.reindex(parameter=names))
     for k, v in list(ds.data_vars.items()):
         if v.dtype == bool:
-            ds[k] = v.astype(np.int8).assign_attrs(v.attrs, flag_values=np.array([0, 1], np.int8),
-                                                   flag_meanings="no yes", units="1")  # fmt: skip
+            ds[k] = v.astype(np.int8).assign_attrs(
+                v.attrs, flag_values=np.array([0, 1], np.int8), flag_meanings="no yes", units="1"
+            )
     ds["material"].attrs.update(long_name="calibrated material (folder of the measured data)")
     ds["point"].attrs.update(long_name="design point (train: fitted; test: held out)")
     ds["parameter"].attrs.update(long_name="calibrated DEM parameter")
     ds["bound"].attrs.update(long_name="bound of an interval")
     seeds = {f"seed_{k}": int(v) for k, v in config["seeds"].items()}
-    per_material = {f"seed_{k}_{m}": material_seed(config, k, m) for m in parts for k in ("design", "surrogate",
-                                                                                           "optimiser")}  # fmt: skip
+    per_material = {
+        f"seed_{k}_{m}": material_seed(config, k, m)
+        for m in parts
+        for k in ("design", "surrogate", "optimiser")
+    }
     ds.attrs = {
         "Conventions": "CF-1.8",
         "title": config.get("title") or TITLE,
         "institution": "TabletDEM",
         "source": f"tabletdem {provenance['package_version']} (git {provenance['git_revision']})",
         "history": "Snakemake calibration workflow (Snakefile): design, DEM runs, surrogates, NSGA-II, "
-                   "verification, collect",  # fmt: skip
+        "verification, collect",
         "references": "workflow/schemas/config.schema.yaml (config keys), calibration/pipeline (stages)",
         "package_version": provenance["package_version"],
         "git_revision": provenance["git_revision"],
         "config_sha256": config_sha256(config),
         "config": yaml.safe_dump(config, sort_keys=True),
-        **seeds, **per_material,
+        **seeds,
+        **per_material,
         "materials": " ".join(parts),
         "compromise_rule": COMPROMISE_RULE,
     }
     for var in ("tensile_strength", "volume_reduction"):
         ds.attrs[f"{var}_surrogate_quality"] = "; ".join(
-            f"{m}: {q}" for m, q in zip(ds["material"].values, ds[f"{var}_quality"].values, strict=True))
+            f"{m}: {q}" for m, q in zip(ds["material"].values, ds[f"{var}_quality"].values, strict=True)
+        )
     check_cf(ds)
     return ds

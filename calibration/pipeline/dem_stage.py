@@ -92,8 +92,20 @@ def run_press(cfg: dict, out, work, threads: int = 1, keep_failed: bool = True, 
         tmp.write_text(text)
         os.replace(tmp, cfg_path)
     raw = work / "run.nc"
-    cmd = [sys.executable, "-m", "dem", "press", str(cfg_path), "-o", str(raw), "--work", str(work), "-q",
-           "--threads", str(int(threads))]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "dem",
+        "press",
+        str(cfg_path),
+        "-o",
+        str(raw),
+        "--work",
+        str(work),
+        "-q",
+        "--threads",
+        str(int(threads)),
+    ]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -108,8 +120,9 @@ def run_press(cfg: dict, out, work, threads: int = 1, keep_failed: bool = True, 
     status_path.write_text(json.dumps(status))
     if code != 0 and not keep_failed:
         raise RuntimeError(f"tabletdem press exited with {code} ({status['status']}): {message}")
-    _annotate(raw, {"workflow_exit_code": code, "workflow_status": status["status"],
-                    "workflow_message": message})  # fmt: skip
+    _annotate(
+        raw, {"workflow_exit_code": code, "workflow_status": status["status"], "workflow_message": message}
+    )
     out.parent.mkdir(parents=True, exist_ok=True)
     os.replace(raw, out)
     return status

@@ -12,8 +12,14 @@ from calibration.parameters import ParameterSpace
 __all__ = ["design_dataset", "point_values"]
 
 
-def design_dataset(space: ParameterSpace, n_train: int, n_test: int, seed: int, criterion: str = "maximin",
-                   material: str = "") -> xr.Dataset:  # fmt: skip
+def design_dataset(
+    space: ParameterSpace,
+    n_train: int,
+    n_test: int,
+    seed: int,
+    criterion: str = "maximin",
+    material: str = "",
+) -> xr.Dataset:
     """Points ``train000..`` (an optimal LHS of ``n_train`` with ``seed``) and ``test000..``
     (one of ``n_test`` with ``seed + 1``), as unit-cube coordinates ``unit (point, parameter)``
     and physical values ``<name> (point,)`` with their units."""
@@ -30,13 +36,27 @@ def design_dataset(space: ParameterSpace, n_train: int, n_test: int, seed: int, 
     X = space.from_unit(U)
     data = {"unit": (("point", "parameter"), U, {"units": "1", "long_name": "design point in the unit cube"})}
     for k, p in enumerate(space):
-        data[p.name] = (("point",), X[:, k], {"units": p.units, "long_name": p.description or p.name,
-                                              "target": p.target, "scale": p.scale,
-                                              "low": p.low, "high": p.high})  # fmt: skip
-    return xr.Dataset(data, coords={
-        "point": names, "parameter": list(space.names),
-        "role": (("point",), [n[:-3] for n in names], {"long_name": "train: fitted; test: held out"})},
-        attrs={"material": material, "seed": seed, "criterion": criterion, **metrics})  # fmt: skip
+        data[p.name] = (
+            ("point",),
+            X[:, k],
+            {
+                "units": p.units,
+                "long_name": p.description or p.name,
+                "target": p.target,
+                "scale": p.scale,
+                "low": p.low,
+                "high": p.high,
+            },
+        )
+    return xr.Dataset(
+        data,
+        coords={
+            "point": names,
+            "parameter": list(space.names),
+            "role": (("point",), [n[:-3] for n in names], {"long_name": "train: fitted; test: held out"}),
+        },
+        attrs={"material": material, "seed": seed, "criterion": criterion, **metrics},
+    )
 
 
 def point_values(design: xr.Dataset, point: str, space: ParameterSpace) -> dict:

@@ -40,8 +40,14 @@ def _curves(m: xr.Dataset, ax_pair) -> None:
     for ax, (response, (var, units, long, _)) in zip(ax_pair, RESPONSES.items(), strict=True):
         f, label = SCALE[units]
         for i, role in enumerate(roles):
-            ax.plot(p, m[var].values[i] * f, color="0.75" if role == "train" else "tab:cyan", lw=0.8, zorder=1,
-                    label=None if i else "design runs")  # fmt: skip
+            ax.plot(
+                p,
+                m[var].values[i] * f,
+                color="0.75" if role == "train" else "tab:cyan",
+                lw=0.8,
+                zorder=1,
+                label=None if i else "design runs",
+            )
         pred, sd = m[f"{var}_predicted"].values * f, m[f"{var}_predicted_std"].values * f
         ax.fill_between(p, pred - 2 * sd, pred + 2 * sd, color="tab:orange", alpha=0.25, lw=0)
         ax.plot(p, pred, color="tab:orange", label="surrogate at chosen point (2 std)")
@@ -77,13 +83,25 @@ def _validation(m: xr.Dataset, axes) -> None:
         for k, color in (("leave-one-out", "tab:blue"), ("held-out", "tab:red")):
             rows = kind == k
             if rows.any():
-                ax.errorbar(sim[rows].ravel(), pred[rows].ravel(), yerr=2 * np.nan_to_num(sd[rows].ravel()),
-                            fmt="o", ms=3, color=color, alpha=0.7, lw=0.6, label=k)  # fmt: skip
+                ax.errorbar(
+                    sim[rows].ravel(),
+                    pred[rows].ravel(),
+                    yerr=2 * np.nan_to_num(sd[rows].ravel()),
+                    fmt="o",
+                    ms=3,
+                    color=color,
+                    alpha=0.7,
+                    lw=0.6,
+                    label=k,
+                )
         lim = [np.nanmin([sim, pred]), np.nanmax([sim, pred])]
         ax.plot(lim, lim, "k--", lw=0.8)
-        txt = (f"LOO R2 {float(m[f'{var}_loo_r2']):.3f}, RMSE {float(m[f'{var}_loo_rmse']) * f:.3g}\n"
-               f"held-out R2 {float(m[f'{var}_holdout_r2']):.3f}, RMSE {float(m[f'{var}_holdout_rmse']) * f:.3g}\n"
-               f"quality: {m[f'{var}_quality'].values}")  # fmt: skip
+        r2, rmse = float(m[f"{var}_loo_r2"]), float(m[f"{var}_loo_rmse"]) * f
+        r2_held, rmse_held = float(m[f"{var}_holdout_r2"]), float(m[f"{var}_holdout_rmse"]) * f
+        txt = (
+            f"LOO R2 {r2:.3f}, RMSE {rmse:.3g}\nheld-out R2 {r2_held:.3f}, RMSE {rmse_held:.3g}\n"
+            f"quality: {m[f'{var}_quality'].values}"
+        )
         ax.text(0.03, 0.97, txt, transform=ax.transAxes, va="top", fontsize=7)
         ax.set_xlabel(f"DEM {long} [{label}]")
         ax.set_ylabel(f"surrogate [{label}]")
@@ -98,8 +116,15 @@ def _sensitivity(m: xr.Dataset, ax) -> None:
     for j, (response, (var, *_)) in enumerate(RESPONSES.items()):
         for k, (what, hatch) in enumerate((("first_order", ""), ("total", "//"))):
             vals = m[f"{var}_{what}_sensitivity"].values
-            ax.bar(x + (2 * j + k - 1.5) * w, vals, w, color=("tab:blue", "tab:green")[j], hatch=hatch,
-                   alpha=0.8, label=f"{response}, {what.replace('_', '-')}")  # fmt: skip
+            ax.bar(
+                x + (2 * j + k - 1.5) * w,
+                vals,
+                w,
+                color=("tab:blue", "tab:green")[j],
+                hatch=hatch,
+                alpha=0.8,
+                label=f"{response}, {what.replace('_', '-')}",
+            )
     ax.set_xticks(x, names, rotation=20, fontsize=8)
     ax.set_ylabel("share of the curve variance [1]")
     ax.legend(fontsize=7)
@@ -133,35 +158,64 @@ def _fmt(v) -> str:
 
 def summary_text(ds: xr.Dataset) -> str:
     """A short Markdown summary of the calibration."""
-    out = [f"# {ds.attrs['title']}", "", f"- source: {ds.attrs['source']}",
-           f"- config sha256: {ds.attrs['config_sha256']}",
-           f"- compromise rule: {ds.attrs.get('compromise_rule', '')}", ""]  # fmt: skip
+    out = [
+        f"# {ds.attrs['title']}",
+        "",
+        f"- source: {ds.attrs['source']}",
+        f"- config sha256: {ds.attrs['config_sha256']}",
+        f"- compromise rule: {ds.attrs.get('compromise_rule', '')}",
+        "",
+    ]
     for material in ds["material"].values:
         m = ds.sel(material=material)
         m = m.isel(parameter=np.flatnonzero(m["parameter_target"].values.astype(str) != ""))
         usable = m["usable"].values.astype(bool)
-        failed = [f"{p} ({s})" for p, s, u in zip(m["point"].values, m["run_status"].values, usable, strict=True)
-                  if not u]  # fmt: skip
-        out += [f"## {material}", "", f"DEM runs: {usable.sum()} of {usable.size} usable"
-                + (f"; not usable: {', '.join(failed)}" if failed else "") + ".", "",
-                "| parameter | chosen | units | bounds | identified |", "| --- | --- | --- | --- | --- |"]  # fmt: skip
+        failed = [
+            f"{p} ({s})"
+            for p, s, u in zip(m["point"].values, m["run_status"].values, usable, strict=True)
+            if not u
+        ]
+        out += [
+            f"## {material}",
+            "",
+            f"DEM runs: {usable.sum()} of {usable.size} usable"
+            + (f"; not usable: {', '.join(failed)}" if failed else "")
+            + ".",
+            "",
+            "| parameter | chosen | units | bounds | identified |",
+            "| --- | --- | --- | --- | --- |",
+        ]
         for p in m["parameter"].values:
             p = str(p)
             b = m[f"bounds_{p}"].values
             ident = "yes" if int(m["identified"].sel(parameter=p)) else "no"
-            out.append(f"| {p} | {_fmt(m[f'chosen_{p}'])} | {m[f'chosen_{p}'].attrs.get('units', '')} | "
-                       f"{_fmt(b[0])} .. {_fmt(b[1])} | {ident} |")  # fmt: skip
-        out += ["", "| response | LOO R2 | held-out R2 | quality | misfit (surrogate) | misfit (verification "
-                "DEM) | surrogate vs DEM within 2 std |", "| --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+            out.append(
+                f"| {p} | {_fmt(m[f'chosen_{p}'])} | {m[f'chosen_{p}'].attrs.get('units', '')} | "
+                f"{_fmt(b[0])} .. {_fmt(b[1])} | {ident} |"
+            )
+        out += [
+            "",
+            "| response | LOO R2 | held-out R2 | quality | misfit (surrogate) | misfit (verification "
+            "DEM) | surrogate vs DEM within 2 std |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for response, (var, _, _, obj) in RESPONSES.items():
-            out.append(f"| {response} | {_fmt(m[f'{var}_loo_r2'])} | {_fmt(m[f'{var}_holdout_r2'])} | "
-                       f"{m[f'{var}_quality'].values} | {_fmt(m[f'chosen_{obj}'])} | "
-                       f"{_fmt(m[f'verification_{obj}'])} | {_fmt(m[f'{var}_within_2std'])} |")  # fmt: skip
+            out.append(
+                f"| {response} | {_fmt(m[f'{var}_loo_r2'])} | {_fmt(m[f'{var}_holdout_r2'])} | "
+                f"{m[f'{var}_quality'].values} | {_fmt(m[f'chosen_{obj}'])} | "
+                f"{_fmt(m[f'verification_{obj}'])} | {_fmt(m[f'{var}_within_2std'])} |"
+            )
         poor = [r for r, (v, *_) in RESPONSES.items() if str(m[f"{v}_quality"].values).startswith("poor")]
         if poor:
-            out += ["", f"**Warning**: the {' and '.join(poor)} surrogate is poor (R2 below the threshold); "
-                    "the calibration rests on it: more design points or larger DEM runs are needed."]
+            out += [
+                "",
+                f"**Warning**: the {' and '.join(poor)} surrogate is poor (R2 below the threshold); "
+                "the calibration rests on it: more design points or larger DEM runs are needed.",
+            ]
         if str(m["verification_status"].values) != "ok":
-            out += ["", f"**Warning**: the verification run did not finish: {m['verification_message'].values}"]
+            out += [
+                "",
+                f"**Warning**: the verification run did not finish: {m['verification_message'].values}",
+            ]
         out.append("")
     return "\n".join(out)

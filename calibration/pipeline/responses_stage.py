@@ -38,23 +38,50 @@ def gather_responses(runs: dict, grid, material: str = "") -> xr.Dataset:
     vr = np.array([r["volume_reduction_on_grid"] for r in res]).reshape(len(points), grid.size)
     usable = np.isfinite(ts).all(axis=1) & np.isfinite(vr).all(axis=1) & (np.array(status) == "ok")
     data = {
-        "tensile_strength": (("point", "pressure"), ts, {"units": "Pa", "long_name": "tablet tensile "
-                             "strength on the pressure grid (DEM)"}),  # fmt: skip
-        "volume_reduction": (("point", "pressure"), vr, {"units": "1", "long_name": "in-die volume "
-                             "reduction (V0 - V) / V0 on the pressure grid (DEM)"}),  # fmt: skip
-        "tablet_pressure": (("point", "tablet"), _pad([r["tablet_pressure"] for r in res]),
-                            {"units": "Pa", "long_name": "largest upper punch pressure of each tablet"}),
-        "tablet_tensile_strength": (("point", "tablet"), _pad([r["tensile_strength"] for r in res]),
-                                    {"units": "Pa", "long_name": "tensile strength of each tablet"}),
-        "envelope_pressure": (("point", "envelope_sample"), _pad([r["compaction_pressure"] for r in res]),
-                              {"units": "Pa", "long_name": "upper punch pressure on the loading envelope"}),
-        "envelope_volume_reduction": (("point", "envelope_sample"), _pad([r["volume_reduction"] for r in res]),
-                                      {"units": "1", "long_name": "volume reduction on the loading envelope"}),
-        "run_exit_code": (("point",), np.array(code, np.int32), {"units": "1", "long_name":
-                          "tabletdem press exit code (0 ok, 1 unstable, 3 a stage stopped)"}),  # fmt: skip
+        "tensile_strength": (
+            ("point", "pressure"),
+            ts,
+            {"units": "Pa", "long_name": "tablet tensile strength on the pressure grid (DEM)"},
+        ),
+        "volume_reduction": (
+            ("point", "pressure"),
+            vr,
+            {"units": "1", "long_name": "in-die volume reduction (V0 - V) / V0 on the pressure grid (DEM)"},
+        ),
+        "tablet_pressure": (
+            ("point", "tablet"),
+            _pad([r["tablet_pressure"] for r in res]),
+            {"units": "Pa", "long_name": "largest upper punch pressure of each tablet"},
+        ),
+        "tablet_tensile_strength": (
+            ("point", "tablet"),
+            _pad([r["tensile_strength"] for r in res]),
+            {"units": "Pa", "long_name": "tensile strength of each tablet"},
+        ),
+        "envelope_pressure": (
+            ("point", "envelope_sample"),
+            _pad([r["compaction_pressure"] for r in res]),
+            {"units": "Pa", "long_name": "upper punch pressure on the loading envelope"},
+        ),
+        "envelope_volume_reduction": (
+            ("point", "envelope_sample"),
+            _pad([r["volume_reduction"] for r in res]),
+            {"units": "1", "long_name": "volume reduction on the loading envelope"},
+        ),
+        "run_exit_code": (
+            ("point",),
+            np.array(code, np.int32),
+            {"units": "1", "long_name": "tabletdem press exit code (0 ok, 1 unstable, 3 a stage stopped)"},
+        ),
         "run_status": (("point",), np.array(status, dtype=object), {"long_name": "run status"}),
         "run_message": (("point",), np.array(message, dtype=object), {"long_name": "why the run stopped"}),
         "usable": (("point",), usable, {"long_name": "run finished and both curves are finite on the grid"}),
     }
-    return xr.Dataset(data, coords={"point": points, "pressure": ("pressure", grid, {
-        "units": "Pa", "long_name": "compaction pressure (grid)"})}, attrs={"material": material})
+    return xr.Dataset(
+        data,
+        coords={
+            "point": points,
+            "pressure": ("pressure", grid, {"units": "Pa", "long_name": "compaction pressure (grid)"}),
+        },
+        attrs={"material": material},
+    )

@@ -13,22 +13,38 @@ import numpy as np
 
 from calibration.parameters import ParameterSpace
 
-__all__ = ["RESPONSES", "config_sha256", "material_seed", "parameter_space", "point_names",
-           "pressure_grid", "provenance", "split_points"]  # fmt: skip
+__all__ = [
+    "RESPONSES",
+    "config_sha256",
+    "material_seed",
+    "parameter_space",
+    "point_names",
+    "pressure_grid",
+    "provenance",
+    "split_points",
+]
 
 # response name: (variable on the grid, units, long name, objective name)
 RESPONSES = {
     "tabletability": ("tensile_strength", "Pa", "tablet tensile strength", "tabletability_misfit"),
-    "compressibility": ("volume_reduction", "1", "in-die volume reduction (V0 - V) / V0",
-                        "compressibility_misfit"),
-}  # fmt: skip
+    "compressibility": (
+        "volume_reduction",
+        "1",
+        "in-die volume reduction (V0 - V) / V0",
+        "compressibility_misfit",
+    ),
+}
 ROLES = ("train", "test")
 
 
 def parameter_space(material: dict) -> ParameterSpace:
     """The calibrated parameters of one ``materials.<name>`` entry."""
-    return ParameterSpace.from_dict([{k: p[k] for k in ("name", "low", "high", "units", "scale", "target",
-                                                        "description")} for p in material["parameters"]])
+    return ParameterSpace.from_dict(
+        [
+            {k: p[k] for k in ("name", "low", "high", "units", "scale", "target", "description")}
+            for p in material["parameters"]
+        ]
+    )
 
 
 def pressure_grid(config: dict) -> np.ndarray:

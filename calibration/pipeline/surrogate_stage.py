@@ -43,14 +43,25 @@ def _metric_vars(prefix: str, m: dict, units: str, kind: str) -> dict:
     def f(key):
         return float(m.get(key, np.nan)) if m else np.nan
 
-    return {f"{prefix}_{kind}_r2": ((), f("R2"), {"units": "1", "long_name": f"{kind} R2"}),
-            f"{prefix}_{kind}_rmse": ((), f("RMSE"), {"units": units, "long_name": f"{kind} RMSE"}),
-            f"{prefix}_{kind}_coverage_95": ((), f("coverage_95"), {
-                "units": "1", "long_name": f"{kind}: fraction within 1.96 predicted std"})}  # fmt: skip
+    return {
+        f"{prefix}_{kind}_r2": ((), f("R2"), {"units": "1", "long_name": f"{kind} R2"}),
+        f"{prefix}_{kind}_rmse": ((), f("RMSE"), {"units": units, "long_name": f"{kind} RMSE"}),
+        f"{prefix}_{kind}_coverage_95": (
+            (),
+            f("coverage_95"),
+            {"units": "1", "long_name": f"{kind}: fraction within 1.96 predicted std"},
+        ),
+    }
 
 
-def fit_surrogates(responses: xr.Dataset, design: xr.Dataset, noise: bool = True, r2_min: float = 0.8,
-                   seed: int = 0, n_sensitivity: int = 512) -> tuple[dict, xr.Dataset]:  # fmt: skip
+def fit_surrogates(
+    responses: xr.Dataset,
+    design: xr.Dataset,
+    noise: bool = True,
+    r2_min: float = 0.8,
+    seed: int = 0,
+    n_sensitivity: int = 512,
+) -> tuple[dict, xr.Dataset]:
     """Fit and validate the two surrogates of one material.
 
     Returns ``(models, diagnostics)``: ``models = {response: CurveSurrogate}`` (plus
@@ -65,8 +76,10 @@ def fit_surrogates(responses: xr.Dataset, design: xr.Dataset, noise: bool = True
     train = [i for i in roles["train"] if usable[i]]
     test = [i for i in roles["test"] if usable[i]]
     if len(train) < 3:
-        raise ValueError(f"{responses.attrs.get('material', '')}: only {len(train)} usable training runs of "
-                         f"{len(roles['train'])}; a surrogate needs 3 (see run_status in the responses)")
+        raise ValueError(
+            f"{responses.attrs.get('material', '')}: only {len(train)} usable training runs of "
+            f"{len(roles['train'])}; a surrogate needs 3 (see run_status in the responses)"
+        )
     U = design["unit"].sel(point=names).values
     models = {"parameters": [str(p) for p in design["parameter"].values]}
     data = {}
@@ -82,27 +95,49 @@ def fit_surrogates(responses: xr.Dataset, design: xr.Dataset, noise: bool = True
         std = np.full(Y.shape, np.nan)
         pred[train], std[train] = loo["prediction"], loo["std"]
         held = validate(model, U[test], Y[test]) if len(test) >= 2 else {}
-        if held:
-            pred[test], std[test] = held["prediction"], held["std"]
+        if test:  # one held-out run still gets its prediction (R2 needs two)
+            pred[test], std[test] = model.predict(U[test], return_std=True, include_noise=True)
         flags = [quality_flag(loo, r2_min)] + ([quality_flag(held, r2_min)] if held else [])
         quality = "poor" if "poor" in flags else ("good" if held else "good (leave-one-out only)")
-        data[f"{var}_validation_prediction"] = (("point", "pressure"), pred, {
-            "units": units, "long_name": f"surrogate prediction of the {long} (LOO or held-out)"})
-        data[f"{var}_validation_std"] = (("point", "pressure"), std, {
-            "units": units, "long_name": "predicted standard deviation, run scatter included"})
+        data[f"{var}_validation_prediction"] = (
+            ("point", "pressure"),
+            pred,
+            {"units": units, "long_name": f"surrogate prediction of the {long} (LOO or held-out)"},
+        )
+        data[f"{var}_validation_std"] = (
+            ("point", "pressure"),
+            std,
+            {"units": units, "long_name": "predicted standard deviation, run scatter included"},
+        )
         data.update(_metric_vars(var, loo, units, "loo"))
         data.update(_metric_vars(var, held, units, "holdout"))
         data[f"{var}_quality"] = ((), quality, {"long_name": f"surrogate quality (R2 >= {r2_min} good)"})
         ls = np.atleast_2d(np.asarray(model.length_scales, float))
-        data[f"{var}_length_scale"] = ((f"{var}_component", "parameter"), ls, {
-            "units": "1", "long_name": "Kriging length scale per basis component, unit-cube units"})
+        data[f"{var}_length_scale"] = (
+            (f"{var}_component", "parameter"),
+            ls,
+            {"units": "1", "long_name": "Kriging length scale per basis component, unit-cube units"},
+        )
         first, total = sensitivities(model.predict, U.shape[1], n_sensitivity, seed)
-        data[f"{var}_first_order_sensitivity"] = (("parameter",), first, {
-            "units": "1", "long_name": f"first-order variance share of the {long} curve"})
-        data[f"{var}_total_sensitivity"] = (("parameter",), total, {
-            "units": "1", "long_name": f"total-effect variance share of the {long} curve"})
-    ds = xr.Dataset(data, coords={"point": names, "pressure": responses["pressure"],
-                                  "parameter": design["parameter"].values},  # fmt: skip
-                    attrs={"material": responses.attrs.get("material", ""), "seed": seed, "r2_min": r2_min,
-                           "n_train_used": len(train), "n_test_used": len(test)})  # fmt: skip
+        data[f"{var}_first_order_sensitivity"] = (
+            ("parameter",),
+            first,
+            {"units": "1", "long_name": f"first-order variance share of the {long} curve"},
+        )
+        data[f"{var}_total_sensitivity"] = (
+            ("parameter",),
+            total,
+            {"units": "1", "long_name": f"total-effect variance share of the {long} curve"},
+        )
+    ds = xr.Dataset(
+        data,
+        coords={"point": names, "pressure": responses["pressure"], "parameter": design["parameter"].values},
+        attrs={
+            "material": responses.attrs.get("material", ""),
+            "seed": seed,
+            "r2_min": r2_min,
+            "n_train_used": len(train),
+            "n_test_used": len(test),
+        },
+    )
     return models, ds

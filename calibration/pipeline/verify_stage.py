@@ -49,17 +49,35 @@ def compare_verification(run, optimised: xr.Dataset, use_std: bool = True) -> xr
         std = optimised[f"{var}_predicted_std"].values
         mean, mstd = optimised[f"measured_{var}"].values, optimised[f"measured_{var}_std"].values
         ok = np.isfinite(dem)
-        data[f"verification_{var}"] = (("pressure",), dem, {"units": units, "long_name": f"{long} of the "
-                                                             "verification DEM run"})  # fmt: skip
-        data[f"verification_{obj}"] = ((), _misfit(dem, mean, mstd, use_std), {
-            "units": "1", "long_name": f"{response} misfit of the verification DEM run to the measurements"})
+        data[f"verification_{var}"] = (
+            ("pressure",),
+            dem,
+            {"units": units, "long_name": f"{long} of the verification DEM run"},
+        )
+        data[f"verification_{obj}"] = (
+            (),
+            _misfit(dem, mean, mstd, use_std),
+            {"units": "1", "long_name": f"{response} misfit of the verification DEM run to the measurements"},
+        )
         err = float(np.sqrt(np.mean((pred[ok] - dem[ok]) ** 2))) if ok.any() else float("nan")
         within = float(np.mean(np.abs(pred[ok] - dem[ok]) <= 2 * std[ok])) if ok.any() else float("nan")
-        data[f"{var}_surrogate_error"] = ((), err, {"units": units, "long_name": "RMSE of the surrogate "
-                                                    "prediction against the verification run"})  # fmt: skip
-        data[f"{var}_within_2std"] = ((), within, {"units": "1", "long_name": "fraction of grid points where "
-                                                   "the verification run is within 2 predicted std"})  # fmt: skip
+        data[f"{var}_surrogate_error"] = (
+            (),
+            err,
+            {"units": units, "long_name": "RMSE of the surrogate prediction against the verification run"},
+        )
+        data[f"{var}_within_2std"] = (
+            (),
+            within,
+            {
+                "units": "1",
+                "long_name": "fraction of grid points where the verification run is within 2 predicted std",
+            },
+        )
     data["verification_status"] = ((), status, {"long_name": "verification run status"})
     data["verification_message"] = ((), message, {"long_name": "why the verification run stopped"})
-    return xr.Dataset(data, coords={"pressure": optimised["pressure"]},
-                      attrs={"material": optimised.attrs.get("material", "")})
+    return xr.Dataset(
+        data,
+        coords={"pressure": optimised["pressure"]},
+        attrs={"material": optimised.attrs.get("material", "")},
+    )

@@ -7,6 +7,16 @@ from snakemake.utils import min_version, validate
 min_version("8.0")
 
 
+# A --configfile is merged key by key into config/config.yaml (the configfile directive) unless
+# --replace-workflow-config is given; merged, a tiny config would keep the default's materials
+# and overrides. Refuse that: every config in config/ is complete on its own.
+_merged = len(workflow.configfiles) > len(workflow.overwrite_configfiles or [])
+if workflow.overwrite_configfiles and _merged and not workflow.config_settings.replace_workflow_config:
+    raise WorkflowError(
+        "--configfile needs --replace-workflow-config (or the config would be merged into "
+        "config/config.yaml); see README.md, 'Calibration workflow'"
+    )
+
 validate(config, schema="../schemas/config.schema.yaml", set_default=True)
 
 ROOT = Path(workflow.basedir)
@@ -51,7 +61,7 @@ def get_runs(wildcards):
 
 
 def get_final_outputs():
-    """Everything rule all asks for: the dataset, the figures of every material, the summary."""
+    """The final targets: the dataset, the figures of every material, the summary."""
     return (
         ["results/dataset.nc", "results/report/summary.md"]
         + expand("results/report/{material}/{figure}.png", material=MATERIALS, figure=FIGURES)

@@ -1,4 +1,4 @@
-$schema: "http://json-schema.org/draft-07/schema#"
+$schema: "https://json-schema.org/draft/2020-12/schema"
 title: TabletDEM calibration workflow config
 description: >
   The config of the calibration workflow (Snakefile). Validated, and missing keys filled with
@@ -28,7 +28,7 @@ properties:
       unusable).
     items: {type: number, exclusiveMinimum: 0}
     minItems: 2
-    default: [60000, 90000, 120000, 150000, 180000, 210000, 240000]
+    default: [30000, 45000, 60000, 75000, 90000, 105000, 120000]
   seeds:
     type: object
     description: >

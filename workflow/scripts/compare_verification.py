@@ -11,6 +11,8 @@ from calibration.pipeline.verify_stage import compare_verification  # noqa: E402
 
 sm = snakemake  # noqa: F821
 with xr.open_dataset(sm.input.optimised) as optimised:
-    ds = compare_verification(sm.input.run, optimised.load(), use_std=sm.config["optimiser"]["use_measured_std"])
+    ds = compare_verification(
+        sm.input.run, optimised.load(), use_std=sm.config["optimiser"]["use_measured_std"]
+    )
 write_netcdf(ds, sm.output.comparison)
 print(ds)

@@ -13,11 +13,19 @@ from calibration.pipeline.surrogate_stage import fit_surrogates  # noqa: E402
 sm = snakemake  # noqa: F821
 s = sm.config["surrogate"]
 with xr.open_dataset(sm.input.responses) as responses, xr.open_dataset(sm.input.design) as design:
-    models, diag = fit_surrogates(responses.load(), design.load(), noise=s["noise"], r2_min=s["r2_min"],
-                                  seed=material_seed(sm.config, "surrogate", sm.wildcards.material),
-                                  n_sensitivity=s["n_sensitivity"])  # fmt: skip
+    models, diag = fit_surrogates(
+        responses.load(),
+        design.load(),
+        noise=s["noise"],
+        r2_min=s["r2_min"],
+        seed=material_seed(sm.config, "surrogate", sm.wildcards.material),
+        n_sensitivity=s["n_sensitivity"],
+    )
 write_pickle(models, sm.output.models)
 write_netcdf(diag, sm.output.diagnostics)
 for v in ("tensile_strength", "volume_reduction"):
-    print(v, {k: float(diag[f"{v}_{k}"]) for k in ("loo_r2", "loo_rmse", "holdout_r2", "holdout_rmse")},
-          str(diag[f"{v}_quality"].values))
+    print(
+        v,
+        {k: float(diag[f"{v}_{k}"]) for k in ("loo_r2", "loo_rmse", "holdout_r2", "holdout_rmse")},
+        str(diag[f"{v}_quality"].values),
+    )

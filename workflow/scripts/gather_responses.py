@@ -16,6 +16,11 @@ ds = gather_responses(runs, pressure_grid(sm.config), sm.wildcards.material)
 with xr.open_dataset(sm.input.design) as design:
     ds = ds.assign_coords(role=design["role"].load())
 write_netcdf(ds, sm.output.responses)
-bad = [f"{p}: {s} {m}" for p, s, m, u in zip(ds.point.values, ds.run_status.values, ds.run_message.values,
-                                              ds.usable.values, strict=True) if not u]  # fmt: skip
+bad = [
+    f"{p}: {s} {m}"
+    for p, s, m, u in zip(
+        ds.point.values, ds.run_status.values, ds.run_message.values, ds.usable.values, strict=True
+    )
+    if not u
+]
 print(f"{int(ds.usable.sum())} of {ds.sizes['point']} runs usable", *bad, sep="\n")

@@ -10,5 +10,6 @@ from calibration.pipeline.figures import FIGURES, material_figures  # noqa: E402
 
 sm = snakemake  # noqa: F821
 with xr.open_dataset(sm.input.dataset) as ds:
-    material_figures(ds.load(), sm.wildcards.material, {f: sm.output[f] for f in FIGURES},
-                     dpi=sm.config["report"]["dpi"])  # fmt: skip
+    material_figures(
+        ds.load(), sm.wildcards.material, {f: sm.output[f] for f in FIGURES}, dpi=sm.config["report"]["dpi"]
+    )

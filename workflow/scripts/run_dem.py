@@ -18,6 +18,12 @@ space = parameter_space(material)
 with xr.open_dataset(sm.input.design) as design:
     values = point_values(design.load(), sm.wildcards.point, space)
 cfg = run_config(sm.input.template, material["overrides"], values, sm.config["seeds"]["dem"])
-status = run_press(cfg, sm.output.run, sm.params.work, threads=sm.threads,
-                   keep_failed=sm.config["dem"]["keep_failed_runs"], log=log)
+status = run_press(
+    cfg,
+    sm.output.run,
+    sm.params.work,
+    threads=sm.threads,
+    keep_failed=sm.config["dem"]["keep_failed_runs"],
+    log=log,
+)
 print(f"{sm.wildcards.material}/{sm.wildcards.point}: {values} -> {status}")

@@ -1,0 +1,49 @@
+# Default calibration: PGS, three EEPA parameters, 12 fitted + 4 held-out DEM runs at the
+# calibration scale (14 bonded granules, 700 primaries, a 0.85 mm die, five tablets per run:
+# branches at 0.025-0.1 MPa and the main tablet at 0.125 MPa, as in the template). About 15-25 s per run on one core;
+# the whole workflow fits in 20 minutes on two cores (README.md, "Calibration workflow").
+# Keys and defaults: workflow/schemas/config.schema.yaml.
+#
+# The parameters are the ones the two measured curves respond to: the shear modulus (log;
+# compressibility), the EEPA pull-off force (tabletability: the adhesion holds the tablet) and
+# the plasticity ratio (both). Bounds keep every corner stable at the calibration time step
+# (soft particles with strong adhesion overlap > 50 % of their radius) and contain the
+# reference data's parameters (data/reference/templates/pgs.yaml: 1e7 Pa, -9.2e-5 N, 0.8).
+# MCC and the blend are in config/paper.yaml only: at this scale their runs stop on the
+# overlap limit (see README.md).
+title: "TabletDEM calibration: PGS, default config"
+measured_data: data/reference
+pressure_grid: [30000, 45000, 60000, 75000, 90000, 105000, 120000]
+seeds: {design: 1, dem: 11, surrogate: 2, optimiser: 3}
+design: {n_train: 12, n_test: 4, criterion: maximin}
+dem: {keep_failed_runs: true}
+surrogate: {noise: true, r2_min: 0.8, n_sensitivity: 512}
+optimiser:
+  pop_size: 40
+  generations: 60
+  use_measured_std: true
+  compromise: knee
+  identifiability: {rel_tol: 0.1, width_fraction: 0.3, n_chains: 50, n_steps: 100}
+report: {dpi: 110}
+materials:
+  pgs:
+    template: data/reference/templates/pgs.yaml
+    measured: pgs
+    overrides: &calibration_scale
+      time_step: 4.0e-7
+      particles.outer_size: 1.2e-4
+      particles.primary_radius: 2.5e-5
+      particles.random.count: 14
+      particles.random.cylinder_radius: 4.25e-4
+      particles.random.z_max: 1.1e-3
+      press.tooling.diameter: 8.5e-4
+      press.tooling.die_height: 1.2e-3
+      press.rest.time: 2.0e-4
+      press.hardness.plate_speed: 0.05
+    parameters:
+      - {name: shear_modulus, low: 7.0e+6, high: 2.5e+7, units: Pa, scale: log,
+         target: species.pgs.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -1.1e-4, high: -3.0e-5, units: N, scale: linear,
+         target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.6, high: 0.88, units: "1", scale: linear,
+         target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}

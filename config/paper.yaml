@@ -1,0 +1,58 @@
+# Paper config: the full-size study. All three materials of the reference set, four
+# parameters each, 40 fitted + 10 held-out DEM runs per material at the reference-data scale
+# (each template as it is: ~3,000 primaries of 22 um in 20 granules, a 1.2 mm die, five
+# tablets per run), a large NSGA-II. 153 press runs of about 10-30 min each on one core:
+# run it on a cluster (workflow/profiles/slurm) or allow about two days on a workstation.
+#   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml --replace-workflow-config
+# Keys and defaults: workflow/schemas/config.schema.yaml.
+title: "TabletDEM calibration: PGS, MCC and PGS/MCC blend (paper config)"
+measured_data: data/reference
+pressure_grid: [60000, 80000, 100000, 120000, 140000, 160000, 180000, 200000, 220000, 240000]
+seeds: {design: 101, dem: 2030, surrogate: 102, optimiser: 103}
+design: {n_train: 40, n_test: 10, criterion: maximin}
+dem: {keep_failed_runs: true}
+surrogate: {noise: true, r2_min: 0.8, n_sensitivity: 4096}
+optimiser:
+  pop_size: 100
+  generations: 200
+  use_measured_std: true
+  compromise: knee
+  identifiability: {rel_tol: 0.1, width_fraction: 0.3, n_chains: 200, n_steps: 300}
+report: {dpi: 150}
+materials:
+  pgs:
+    template: data/reference/templates/pgs.yaml
+    overrides: {}
+    parameters:
+      - {name: shear_modulus, low: 5.0e+6, high: 3.0e+7, units: Pa, scale: log,
+         target: species.pgs.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -2.0e-4, high: -3.0e-5, units: N, scale: linear,
+         target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.5, high: 0.9, units: "1", scale: linear,
+         target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}
+      - {name: bond_critical_normal_stress, low: 1.0e+3, high: 1.0e+4, units: Pa, scale: log,
+         target: particles.bonds.critical_normal_stress, description: granule bond tensile strength}
+  mcc:
+    template: data/reference/templates/mcc.yaml
+    overrides: {}
+    parameters:
+      - {name: shear_modulus, low: 5.0e+6, high: 3.0e+7, units: Pa, scale: log,
+         target: species.mcc.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -6.0e-4, high: -1.0e-4, units: N, scale: linear,
+         target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.6, high: 0.95, units: "1", scale: linear,
+         target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}
+      - {name: bond_critical_normal_stress, low: 1.0e+3, high: 1.0e+4, units: Pa, scale: log,
+         target: particles.bonds.critical_normal_stress, description: granule bond tensile strength}
+  blend:
+    template: data/reference/templates/blend.yaml
+    overrides: {}
+    parameters:
+      - {name: pair_pull_off_force, low: -1.0e-3, high: -2.0e-4, units: N, scale: linear,
+         target: "interactions[pgs,mcc].pull_off_force", description: PGS-MCC EEPA pull-off force}
+      - {name: pair_plasticity_ratio, low: 0.6, high: 0.95, units: "1", scale: linear,
+         target: "interactions[pgs,mcc].plasticity_ratio", description: PGS-MCC EEPA plasticity ratio}
+      - {name: pair_static_friction, low: 0.1, high: 0.8, units: "1", scale: linear,
+         target: "interactions[pgs,mcc].static_friction", description: PGS-MCC sliding friction}
+      - {name: bond_critical_normal_stress, low: 1.0e+3, high: 1.0e+4, units: Pa, scale: log,
+         target: particles.bonds.critical_normal_stress, description: granule bond tensile strength (both)}

@@ -1,0 +1,290 @@
+"""The Snakemake workflow: lint, dry runs of the default and paper configs (the expected jobs),
+config validation, the SLURM profile, and the tiny config end to end (results/dataset.nc:
+variables, units, dimensions; a second invocation has nothing to do; a lost run file is the
+only DEM job a rerun does; the Snakemake report)."""
+
+from __future__ import annotations
+
+import collections
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+SNAKEMAKE = shutil.which("snakemake", path=str(Path(sys.executable).parent)) or shutil.which("snakemake")
+pytestmark = pytest.mark.skipif(
+    SNAKEMAKE is None, reason="snakemake is not installed (pip install -e '.[calibration]')"
+)
+
+
+def snakemake(*args, cwd=ROOT, timeout=600, check=True) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run(
+        [SNAKEMAKE, "-s", str(ROOT / "Snakefile"), *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    if check and proc.returncode != 0:
+        raise AssertionError(
+            f"snakemake {' '.join(args)} exited {proc.returncode}:\n{proc.stdout[-4000:]}\n"
+            f"{proc.stderr[-4000:]}"
+        )
+    return proc
+
+
+def job_counts(text: str) -> dict:
+    """``{rule: count}`` of the first 'Job stats' table of a snakemake output."""
+    block = text.split("Job stats:", 1)[1].split("total", 1)[0]
+    return {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\w+)\s+(\d+)\s*$", block, re.M)}
+
+
+def config_of(name: str) -> dict:
+    return yaml.safe_load((ROOT / "config" / name).read_text())
+
+
+def expected_jobs(cfg: dict) -> dict:
+    m = len(cfg["materials"])
+    n = cfg["design"]["n_train"] + cfg["design"]["n_test"]
+    return {
+        "sample_design": m,
+        "run_dem": m * n,
+        "gather_responses": m,
+        "fit_surrogate": m,
+        "optimise_parameters": m,
+        "run_verification": m,
+        "compare_verification": m,
+        "collect_dataset": 1,
+        "plot_material": m,
+        "write_summary": 1,
+        "all": 1,
+    }
+
+
+def test_lint_passes():
+    proc = snakemake("--lint", check=False)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+
+
+@pytest.mark.parametrize("name", ["config.yaml", "paper.yaml", "tiny.yaml"])
+def test_dry_run_lists_the_expected_jobs(name, tmp_path):
+    proc = snakemake(
+        "-n",
+        "--configfile",
+        str(ROOT / "config" / name),
+        "--replace-workflow-config",
+        "--directory",
+        str(tmp_path),
+    )
+    assert job_counts(proc.stdout + proc.stderr) == expected_jobs(config_of(name))
+
+
+def test_a_merged_configfile_is_refused():
+    proc = snakemake("-n", "--configfile", str(ROOT / "config" / "tiny.yaml"), check=False)
+    assert proc.returncode != 0 and "--replace-workflow-config" in proc.stdout + proc.stderr
+
+
+def _validate(cfg: dict) -> dict:
+    from snakemake.utils import validate
+
+    validate(cfg, str(ROOT / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
+    return cfg
+
+
+def test_schema_documents_every_key_and_fills_defaults():
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+
+    def walk(node, path):
+        for key, sub in node.get("properties", {}).items():
+            assert "description" in sub and "default" in sub, f"{path}.{key}"
+            walk(sub, f"{path}.{key}")
+        if isinstance(node.get("additionalProperties"), dict):
+            walk(node["additionalProperties"], f"{path}.*")
+        if isinstance(node.get("items"), dict):
+            walk(node["items"], f"{path}[]")
+
+    walk(schema, "config")
+    cfg = _validate(
+        {
+            "materials": {
+                "pgs": {
+                    "parameters": [
+                        {
+                            "name": "shear_modulus",
+                            "low": 1e6,
+                            "high": 1e8,
+                            "units": "Pa",
+                            "target": "species.pgs.shear_modulus",
+                        }
+                    ]
+                }
+            }
+        }
+    )
+    assert cfg["design"] == {"n_train": 12, "n_test": 4, "criterion": "maximin"}
+    assert cfg["materials"]["pgs"]["parameters"][0]["scale"] == "linear"
+    assert cfg["optimiser"]["identifiability"]["rel_tol"] == 0.1
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda c: c.update(unknown_key=1),
+        lambda c: c["design"].update(n_train=2),
+        lambda c: c["materials"]["pgs"]["parameters"][0].update(scale="logarithmic"),
+        lambda c: c["materials"]["pgs"]["parameters"][0].pop("target"),
+    ],
+)
+def test_schema_rejects_bad_configs(edit):
+    from snakemake.exceptions import WorkflowError
+
+    cfg = config_of("tiny.yaml")
+    edit(cfg)
+    with pytest.raises(WorkflowError):
+        _validate(cfg)
+
+
+def test_configs_build_their_parameter_spaces():
+    from calibration.pipeline.settings import parameter_space, pressure_grid
+
+    for name in ("config.yaml", "tiny.yaml", "paper.yaml"):
+        cfg = _validate(config_of(name))
+        pressure_grid(cfg)
+        for material in cfg["materials"].values():
+            space = parameter_space(material)
+            assert space.dim == len(material["parameters"])
+
+
+def test_slurm_profile_names_real_options_and_rules():
+    profile = yaml.safe_load((ROOT / "workflow" / "profiles" / "slurm" / "config.yaml").read_text())
+    assert profile["executor"] == "slurm"
+    rules = set(
+        re.findall(
+            r"^rule (\w+):", "".join(p.read_text() for p in (ROOT / "workflow" / "rules").glob("*.smk")), re.M
+        )
+    )
+    for key in ("set-resources", "set-threads"):
+        assert set(profile[key]) <= rules, key
+    assert {"runtime", "mem_mb", "cpus_per_task"} <= set(profile["set-resources"]["run_dem"])
+    assert {"slurm_partition", "runtime", "mem_mb"} <= set(profile["default-resources"])
+    help_text = snakemake("--help").stdout
+    plugin_keys = {"slurm-init-seconds-before-status-checks"}  # options of the slurm executor plugin
+    for key in set(profile) - plugin_keys:
+        assert f"--{key}" in help_text, key
+
+
+# ----------------------------------------------------------------------------- end to end
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    work = tmp_path_factory.mktemp("tiny_workflow")
+    args = (
+        "--configfile",
+        str(ROOT / "config" / "tiny.yaml"),
+        "--replace-workflow-config",
+        "--directory",
+        str(work),
+    )
+    proc = snakemake("--cores", "2", *args, timeout=900)
+    return work, args, proc
+
+
+def test_tiny_config_end_to_end_dataset(tiny_run):
+    import xarray as xr
+
+    work, _, _ = tiny_run
+    cfg = _validate(config_of("tiny.yaml"))
+    n_points = cfg["design"]["n_train"] + cfg["design"]["n_test"]
+    with xr.open_dataset(work / "results" / "dataset.nc") as ds:
+        assert ds.attrs["Conventions"] == "CF-1.8"
+        for key in (
+            "source",
+            "git_revision",
+            "package_version",
+            "config_sha256",
+            "seed_design",
+            "seed_dem",
+            "seed_surrogate",
+            "seed_optimiser",
+            "compromise_rule",
+        ):
+            assert key in ds.attrs, key
+        assert ds.sizes["material"] == 1 and ds.sizes["point"] == n_points
+        assert ds.sizes["parameter"] == 2 and ds.sizes["pressure"] == len(cfg["pressure_grid"])
+        expect = {  # variable: (dims, units)
+            "design_unit": (("material", "point", "parameter"), "1"),
+            "design_shear_modulus": (("material", "point"), "Pa"),
+            "design_pull_off_force": (("material", "point"), "N"),
+            "tensile_strength": (("material", "point", "pressure"), "Pa"),
+            "volume_reduction": (("material", "point", "pressure"), "1"),
+            "tablet_tensile_strength": (("material", "point", "tablet"), "Pa"),
+            "tensile_strength_validation_prediction": (("material", "point", "pressure"), "Pa"),
+            "tensile_strength_loo_r2": (("material",), "1"),
+            "volume_reduction_loo_rmse": (("material",), "1"),
+            "tensile_strength_holdout_rmse": (("material",), "Pa"),
+            "volume_reduction_first_order_sensitivity": (("material", "parameter"), "1"),
+            "pareto_unit": (("material", "pareto", "parameter"), "1"),
+            "tabletability_misfit": (("material", "pareto"), "1"),
+            "compressibility_misfit": (("material", "pareto"), "1"),
+            "chosen_shear_modulus": (("material",), "Pa"),
+            "chosen_pull_off_force": (("material",), "N"),
+            "tensile_strength_predicted": (("material", "pressure"), "Pa"),
+            "measured_tensile_strength": (("material", "pressure"), "Pa"),
+            "verification_tensile_strength": (("material", "pressure"), "Pa"),
+            "verification_volume_reduction": (("material", "pressure"), "1"),
+            "verification_tabletability_misfit": (("material",), "1"),
+        }
+        for name, (dims, units) in expect.items():
+            assert ds[name].dims == dims, name
+            assert ds[name].attrs["units"] == units, name
+        assert ds["pressure"].attrs["units"] == "Pa"
+        for name, var in ds.variables.items():
+            if var.dtype.kind in "fiu":
+                assert "units" in var.attrs and "long_name" in var.attrs, name
+        lo, hi = ds["bounds_shear_modulus"].values[0]
+        assert lo <= float(ds["chosen_shear_modulus"][0]) <= hi
+        assert int(ds["usable"].sum()) >= 3
+        assert set(ds["role"].values) == {"train", "test"}
+    for figure in ("curves", "pareto", "surrogate_validation", "sensitivity"):
+        assert (work / "results" / "report" / "pgs" / f"{figure}.png").stat().st_size > 1000
+    assert "## pgs" in (work / "results" / "report" / "summary.md").read_text()
+
+
+def test_tiny_config_second_invocation_has_nothing_to_do(tiny_run):
+    work, args, _ = tiny_run
+    proc = snakemake("-n", *args)
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+
+def test_tiny_config_rerun_redoes_only_the_missing_run(tiny_run):
+    """A lost run file: the dry run plans that one DEM job (and what depends on it), no other."""
+    work, args, _ = tiny_run
+    run = work / "results" / "dem" / "pgs" / "train001.nc"
+    keep = run.with_suffix(".kept")
+    run.rename(keep)
+    try:
+        counts = job_counts((p := snakemake("-n", *args)).stdout + p.stderr)
+    finally:
+        keep.rename(run)
+    assert counts.get("run_dem") == 1 and "sample_design" not in counts
+    assert counts.get("collect_dataset") == 1  # and what depends on the run
+
+
+def test_tiny_config_report(tiny_run):
+    work, args, _ = tiny_run
+    snakemake("--report", str(work / "report.html"), *args)
+    assert (work / "report.html").stat().st_size > 10_000
+
+
+def test_workflow_scripts_are_thin():
+    lengths = collections.Counter(
+        {p.name: len(p.read_text().splitlines()) for p in (ROOT / "workflow" / "scripts").glob("*.py")}
+    )
+    assert lengths and max(lengths.values()) <= 45, lengths

@@ -1,0 +1,51 @@
+# Snakemake profile for a SLURM cluster (snakemake-executor-plugin-slurm, `pip install -e
+# ".[slurm]"`). Every key is a snakemake command-line option. Use it from the project root:
+#
+#   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml --replace-workflow-config
+#
+# Set slurm_partition (and slurm_account where the cluster wants one) to your cluster's values.
+# Each DEM run (run_dem, run_verification) is one SLURM job with its own threads, memory and
+# time limit; everything else is small and short. A job that hits its limit loses nothing but
+# itself: its press run resumes from the last finished stage (results/dem/<m>/<p>.work/) when
+# the workflow is started again (or retried, see `retries`).
+executor: slurm
+jobs: 100                      # DEM runs in the queue at once
+latency-wait: 60               # shared file systems show new files late
+retries: 1                     # one retry; a retried press run resumes after its last stage
+rerun-incomplete: true
+keep-going: true               # one failed job does not stop the others
+printshellcmds: true
+slurm-init-seconds-before-status-checks: 20
+
+default-resources:
+  slurm_partition: debug       # CHANGE: your cluster's partition
+  # slurm_account: myproject   # where required
+  runtime: 15                  # minutes
+  mem_mb: 2000
+  cpus_per_task: 1
+
+# Threads of the DEM jobs (Numba threads; results are bitwise the same for any count).
+set-threads:
+  run_dem: 4
+  run_verification: 4
+
+# Per-rule resources. The DEM rule's numbers fit config/paper.yaml (the reference-data scale,
+# ~3,000 primaries and five tablets a run: about 5-15 min on 4 threads); scale them with the run
+# size (`tabletdem press CONFIG --estimate-only` prints a run's cost).
+set-resources:
+  run_dem:
+    runtime: 120
+    mem_mb: 4000
+    cpus_per_task: 4
+  run_verification:
+    runtime: 120
+    mem_mb: 4000
+    cpus_per_task: 4
+  fit_surrogate:
+    runtime: 30
+    mem_mb: 4000
+  optimise_parameters:
+    runtime: 60
+    mem_mb: 4000
+  collect_dataset:
+    mem_mb: 4000
