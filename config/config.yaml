@@ -1,17 +1,19 @@
-# Default calibration: PGS, three EEPA parameters, 12 fitted + 4 held-out DEM runs at the
-# calibration scale (14 bonded granules, 700 primaries, a 0.85 mm die, five tablets per run:
-# branches at 0.025-0.1 MPa and the main tablet at 0.125 MPa, as in the template). About 15-25 s per run on one core;
-# the whole workflow fits in 20 minutes on two cores (README.md, "Calibration workflow").
+# Default calibration: PGS and MCC, three EEPA parameters each, 12 fitted + 4 held-out DEM runs
+# per material at the calibration scale: the reference templates (data/reference/templates/)
+# with 14 bonded granules of 25 um primaries (700 primaries) in a 0.85 mm die, the template's
+# time step, pressures (tablets at 0.025-0.1 MPa and the main one at 0.125 MPa) and seed
+# replaced by seeds.dem. About 30 s (PGS) and 40 s (MCC) per run on one core; the whole
+# workflow takes about 15 minutes on two cores (README.md, "Calibration workflow").
 # Keys and defaults: workflow/schemas/config.schema.yaml.
 #
 # The parameters are the ones the two measured curves respond to: the shear modulus (log;
 # compressibility), the EEPA pull-off force (tabletability: the adhesion holds the tablet) and
-# the plasticity ratio (both). Bounds keep every corner stable at the calibration time step
-# (soft particles with strong adhesion overlap > 50 % of their radius) and contain the
-# reference data's parameters (data/reference/templates/pgs.yaml: 1e7 Pa, -9.2e-5 N, 0.8).
-# MCC and the blend are in config/paper.yaml only: at this scale their runs stop on the
-# overlap limit (see README.md).
-title: "TabletDEM calibration: PGS, default config"
+# the plasticity ratio (both). The bounds contain the reference data's values (the templates:
+# PGS 1e7 Pa, -2.3e-5 N, 0.8; MCC 1.04e7 Pa, -9.675e-5 N, 0.9) and keep clear of the corner
+# where soft particles with strong adhesion overlap by more than half their radius and the run
+# stops (such a run is kept, marked not usable, and left out of the fits). The blend is in
+# config/paper.yaml: its smaller time step (2e-7 s) would double this run time.
+title: "TabletDEM calibration: PGS and MCC, default config"
 measured_data: data/reference
 pressure_grid: [30000, 45000, 60000, 75000, 90000, 105000, 120000]
 seeds: {design: 1, dem: 11, surrogate: 2, optimiser: 3}
@@ -30,7 +32,6 @@ materials:
     template: data/reference/templates/pgs.yaml
     measured: pgs
     overrides: &calibration_scale
-      time_step: 4.0e-7
       particles.outer_size: 1.2e-4
       particles.primary_radius: 2.5e-5
       particles.random.count: 14
@@ -41,9 +42,20 @@ materials:
       press.rest.time: 2.0e-4
       press.hardness.plate_speed: 0.05
     parameters:
-      - {name: shear_modulus, low: 7.0e+6, high: 2.5e+7, units: Pa, scale: log,
+      - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
          target: species.pgs.shear_modulus, description: particle shear modulus}
-      - {name: pull_off_force, low: -1.1e-4, high: -3.0e-5, units: N, scale: linear,
+      - {name: pull_off_force, low: -4.5e-5, high: -1.0e-5, units: N, scale: linear,
          target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
       - {name: plasticity_ratio, low: 0.6, high: 0.88, units: "1", scale: linear,
          target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}
+  mcc:
+    template: data/reference/templates/mcc.yaml
+    measured: mcc
+    overrides: *calibration_scale
+    parameters:
+      - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
+         target: species.mcc.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -1.3e-4, high: -4.0e-5, units: N, scale: linear,
+         target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.75, high: 0.92, units: "1", scale: linear,
+         target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}

@@ -1,13 +1,17 @@
 # Paper config: the full-size study. All three materials of the reference set, four
 # parameters each, 40 fitted + 10 held-out DEM runs per material at the reference-data scale
 # (each template as it is: ~3,000 primaries of 22 um in 20 granules, a 1.2 mm die, five
-# tablets per run), a large NSGA-II. 153 press runs of about 10-30 min each on one core:
-# run it on a cluster (workflow/profiles/slurm) or allow about two days on a workstation.
+# tablets per run), a large NSGA-II. 153 press runs of about 5-10 min each on one core
+# (data/make_reference.py runs the three templates in ~15 min), some 15-25 core-hours in all:
+# run it on a cluster (workflow/profiles/slurm) or overnight on a workstation. Not run here
+# (tests/workflow dry-runs it).
 #   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml --replace-workflow-config
-# Keys and defaults: workflow/schemas/config.schema.yaml.
+# Keys and defaults: workflow/schemas/config.schema.yaml. The bounds contain the templates'
+# values (PGS 1e7 Pa, -2.3e-5 N, 0.8; MCC 1.04e7 Pa, -9.675e-5 N, 0.9; PGS-MCC pair -1.51e-4 N,
+# 0.85; bonds 3 kPa).
 title: "TabletDEM calibration: PGS, MCC and PGS/MCC blend (paper config)"
 measured_data: data/reference
-pressure_grid: [60000, 80000, 100000, 120000, 140000, 160000, 180000, 200000, 220000, 240000]
+pressure_grid: [30000, 40000, 50000, 60000, 70000, 80000, 90000, 100000, 110000, 120000]
 seeds: {design: 101, dem: 2030, surrogate: 102, optimiser: 103}
 design: {n_train: 40, n_test: 10, criterion: maximin}
 dem: {keep_failed_runs: true}
@@ -26,7 +30,7 @@ materials:
     parameters:
       - {name: shear_modulus, low: 5.0e+6, high: 3.0e+7, units: Pa, scale: log,
          target: species.pgs.shear_modulus, description: particle shear modulus}
-      - {name: pull_off_force, low: -2.0e-4, high: -3.0e-5, units: N, scale: linear,
+      - {name: pull_off_force, low: -6.0e-5, high: -8.0e-6, units: N, scale: linear,
          target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
       - {name: plasticity_ratio, low: 0.5, high: 0.9, units: "1", scale: linear,
          target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}
@@ -38,7 +42,7 @@ materials:
     parameters:
       - {name: shear_modulus, low: 5.0e+6, high: 3.0e+7, units: Pa, scale: log,
          target: species.mcc.shear_modulus, description: particle shear modulus}
-      - {name: pull_off_force, low: -6.0e-4, high: -1.0e-4, units: N, scale: linear,
+      - {name: pull_off_force, low: -1.6e-4, high: -3.0e-5, units: N, scale: linear,
          target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
       - {name: plasticity_ratio, low: 0.6, high: 0.95, units: "1", scale: linear,
          target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}
@@ -48,7 +52,7 @@ materials:
     template: data/reference/templates/blend.yaml
     overrides: {}
     parameters:
-      - {name: pair_pull_off_force, low: -1.0e-3, high: -2.0e-4, units: N, scale: linear,
+      - {name: pair_pull_off_force, low: -3.0e-4, high: -5.0e-5, units: N, scale: linear,
          target: "interactions[pgs,mcc].pull_off_force", description: PGS-MCC EEPA pull-off force}
       - {name: pair_plasticity_ratio, low: 0.6, high: 0.95, units: "1", scale: linear,
          target: "interactions[pgs,mcc].plasticity_ratio", description: PGS-MCC EEPA plasticity ratio}

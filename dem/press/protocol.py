@@ -158,9 +158,14 @@ class Protocol:
         self.recorder_args = dict(solid_volume=solid_volume, mean_diameter=mean_diameter)
         self.progress = {"done": [], "results": {}, "branches": {}, "rows": [], "warnings": []}
         path = self.work / "progress.json"
-        if path.exists():  # resume
+        if path.exists():  # resume after the last finished stage
             self.progress = json.loads(path.read_text())
-            sim = type(sim).load_checkpoint(self.work / f"stage_{self.progress['done'][-1]}.nc")
+            # Rows past the last finished stage belong to a stage that was interrupted or
+            # stopped (they were saved for the run file); that stage is redone from the start.
+            kept = self.progress.get("rows_done", len(self.progress["rows"]) if self.progress["done"] else 0)
+            self.progress["rows"] = self.progress["rows"][:kept]
+            if self.progress["done"]:  # else nothing finished: start from the config's state
+                sim = type(sim).load_checkpoint(self.work / f"stage_{self.progress['done'][-1]}.nc")
         self.run = self._press_run(sim)
         self.run.recorder.rows = list(self.progress["rows"])
 
@@ -185,10 +190,13 @@ class Protocol:
         now = time.perf_counter()
         self.progress.setdefault("wall_time", {})[stage] = now - self._clock
         self._clock = now
+        # The checkpoint first: a stage counts as done (also for the progress file that
+        # execute() writes when interrupted) only once its checkpoint exists.
+        self.run.sim.save_checkpoint(self.work / f"stage_{stage}.nc")
         self.progress["results"].update(results)
         self.progress["done"].append(stage)
         self.progress["rows"] = self.run.recorder.rows
-        self.run.sim.save_checkpoint(self.work / f"stage_{stage}.nc")
+        self.progress["rows_done"] = len(self.run.recorder.rows)
         _write_json(self.work / "progress.json", self.progress)
 
     def execute(self) -> dict:

@@ -1,0 +1,104 @@
+"""Stages of the workflow that need no DEM run: run-config overrides, atomic writes, the
+sensitivity estimator (analytic), the work-folder guard of the DEM stage, the design stage."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from calibration.parameters import ParameterSpace
+from calibration.pipeline.dem_stage import apply_overrides, run_config, run_press
+from calibration.pipeline.design_stage import design_dataset, point_values
+from calibration.pipeline.io import atomic_path, write_text
+from calibration.pipeline.surrogate_stage import sensitivities
+
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "data" / "reference" / "templates" / "pgs.yaml"
+
+
+def test_overrides_set_numbers_with_units_and_other_values_verbatim():
+    raw = yaml.safe_load(TEMPLATE.read_text())
+    cfg = apply_overrides(
+        raw,
+        {
+            "particles.random.count": 5,
+            "press.tooling.diameter": 6e-4,
+            "press.compaction.branch_pressures": ["0.05 MPa"],
+        },
+    )
+    assert cfg["particles"][0]["random"]["count"] == 5
+    assert cfg["press"]["tooling"]["diameter"] == "6e-4 m"
+    assert cfg["press"]["compaction"]["branch_pressures"] == ["0.05 MPa"]
+    assert raw["particles"][0]["random"]["count"] != 5  # the template is not modified
+    with pytest.raises(ValueError, match="press.nowhere"):
+        apply_overrides(raw, {"press.nowhere.x": [1]})
+
+
+def test_run_config_sets_seed_then_the_point_values():
+    cfg = run_config(TEMPLATE, {"particles.random.count": 5}, {"species.pgs.shear_modulus": 2e7}, seed=42)
+    assert cfg["seed"] == 42 and cfg["species"][0]["shear_modulus"] == "2e7 Pa"
+
+
+def test_atomic_path_leaves_nothing_on_failure(tmp_path):
+    target = tmp_path / "out.txt"
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    write_text("whole", target)
+    assert target.read_text() == "whole"
+
+
+def test_sensitivities_of_an_additive_function():
+    """f = 3 u0 + u1 (u2 inert), curves of two grid points: first-order = total = 9/10, 1/10, 0."""
+
+    def predict(U):
+        f = 3 * U[:, 0] + U[:, 1]
+        return np.column_stack([f, 2 * f])
+
+    first, total = sensitivities(predict, 3, n=4096, seed=1)
+    np.testing.assert_allclose(first, [0.9, 0.1, 0.0], atol=0.05)
+    np.testing.assert_allclose(total, [0.9, 0.1, 0.0], atol=0.02)
+
+
+def test_design_has_train_and_held_out_points_in_bounds():
+    space = ParameterSpace.from_dict(
+        [
+            {
+                "name": "g",
+                "low": 1e6,
+                "high": 1e8,
+                "units": "Pa",
+                "scale": "log",
+                "target": "species.pgs.shear_modulus",
+            },
+            {
+                "name": "f",
+                "low": -1e-4,
+                "high": -1e-5,
+                "units": "N",
+                "scale": "linear",
+                "target": "species.pgs.interaction.pull_off_force",
+            },
+        ]
+    )
+    ds = design_dataset(space, 6, 3, seed=5, material="pgs")
+    assert list(ds["role"].values) == ["train"] * 6 + ["test"] * 3
+    assert ds["g"].attrs["units"] == "Pa" and ds["unit"].dims == ("point", "parameter")
+    assert (ds["g"] >= 1e6).all() and (ds["g"] <= 1e8).all()
+    np.testing.assert_array_equal(ds["unit"].values, design_dataset(space, 6, 3, seed=5)["unit"].values)
+    values = point_values(ds, "test001", space)
+    assert set(values) == {"species.pgs.shear_modulus", "species.pgs.interaction.pull_off_force"}
+
+
+def test_run_press_clears_a_work_folder_of_another_config_and_raises_on_config_errors(tmp_path):
+    work = tmp_path / "p.work"
+    work.mkdir()
+    (work / "config.yaml").write_text("# another config\n")
+    (work / "stage_fill.nc").write_text("stale checkpoint")
+    with pytest.raises(RuntimeError, match="exited with 2"):
+        run_press({"seed": 1}, tmp_path / "p.nc", work)
+    assert not (work / "stage_fill.nc").exists() and not (tmp_path / "p.nc").exists()
