@@ -1,0 +1,61 @@
+# Default calibration: PGS and MCC, three EEPA parameters each, 12 fitted + 4 held-out DEM runs
+# per material at the calibration scale: the reference templates (data/reference/templates/)
+# with 14 bonded granules of 25 um primaries (700 primaries) in a 0.85 mm die, the template's
+# time step, pressures (tablets at 0.025-0.1 MPa and the main one at 0.125 MPa) and seed
+# replaced by seeds.dem. About 30 s (PGS) and 40 s (MCC) per run on one core; the whole
+# workflow takes about 15 minutes on two cores (README.md, "Calibration workflow").
+# Keys and defaults: workflow/schemas/config.schema.yaml.
+#
+# The parameters are the ones the two measured curves respond to: the shear modulus (log;
+# compressibility), the EEPA pull-off force (tabletability: the adhesion holds the tablet) and
+# the plasticity ratio (both). The bounds contain the reference data's values (the templates:
+# PGS 1e7 Pa, -2.3e-5 N, 0.8; MCC 1.04e7 Pa, -9.675e-5 N, 0.9) and keep clear of the corner
+# where soft particles with strong adhesion overlap by more than half their radius and the run
+# stops (such a run is kept, marked not usable, and left out of the fits). The blend is in
+# config/paper.yaml: its smaller time step (2e-7 s) would double this run time.
+title: "TabletDEM calibration: PGS and MCC, default config"
+measured_data: data/reference
+pressure_grid: [30000, 45000, 60000, 75000, 90000, 105000, 120000]
+seeds: {design: 1, dem: 11, surrogate: 2, optimiser: 3}
+design: {n_train: 12, n_test: 4, criterion: maximin}
+dem: {keep_failed_runs: true}
+surrogate: {noise: true, r2_min: 0.8, n_sensitivity: 512}
+optimiser:
+  pop_size: 40
+  generations: 60
+  use_measured_std: true
+  compromise: knee
+  identifiability: {rel_tol: 0.1, width_fraction: 0.3, n_chains: 50, n_steps: 100}
+report: {dpi: 110}
+materials:
+  pgs:
+    template: data/reference/templates/pgs.yaml
+    measured: pgs
+    overrides: &calibration_scale
+      particles.outer_size: 1.2e-4
+      particles.primary_radius: 2.5e-5
+      particles.random.count: 14
+      particles.random.cylinder_radius: 4.25e-4
+      particles.random.z_max: 1.1e-3
+      press.tooling.diameter: 8.5e-4
+      press.tooling.die_height: 1.2e-3
+      press.rest.time: 2.0e-4
+      press.hardness.plate_speed: 0.05
+    parameters:
+      - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
+         target: species.pgs.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -4.5e-5, high: -1.0e-5, units: N, scale: linear,
+         target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.6, high: 0.88, units: "1", scale: linear,
+         target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}
+  mcc:
+    template: data/reference/templates/mcc.yaml
+    measured: mcc
+    overrides: *calibration_scale
+    parameters:
+      - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
+         target: species.mcc.shear_modulus, description: particle shear modulus}
+      - {name: pull_off_force, low: -1.3e-4, high: -4.0e-5, units: N, scale: linear,
+         target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
+      - {name: plasticity_ratio, low: 0.75, high: 0.92, units: "1", scale: linear,
+         target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}
