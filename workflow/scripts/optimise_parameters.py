@@ -5,7 +5,6 @@ import sys
 sys.stderr = sys.stdout = open(snakemake.log[0], "w")  # noqa: F821
 
 from calibration.measured import load_set  # noqa: E402
-
 from calibration.pipeline.io import read_pickle, write_netcdf  # noqa: E402
 from calibration.pipeline.optimise_stage import calibrate, measured_curves  # noqa: E402
 from calibration.pipeline.settings import material_seed, parameter_space, pressure_grid  # noqa: E402
