@@ -1,9 +1,10 @@
 # Default calibration: PGS and MCC, three EEPA parameters each, 12 fitted + 4 held-out DEM runs
 # per material at the calibration scale: the reference templates (data/reference/templates/)
-# with 14 bonded granules of 25 um primaries (700 primaries) in a 0.85 mm die, the template's
-# time step, pressures (tablets at 0.025-0.1 MPa and the main one at 0.125 MPa) and seed
-# replaced by seeds.dem. About 30 s (PGS) and 40 s (MCC) per run on one core; the whole
-# workflow takes about 15 minutes on two cores (README.md, "Calibration workflow").
+# with 14 bonded granules of 25 um primaries (700 primaries) in a 0.85 mm die and three tablets
+# a run (branches at 0.025 and 0.075 MPa, the main tablet at the template's 0.125 MPa; the
+# measured data have five levels in that range), the template's time step and the seed
+# seeds.dem. About 40 s (PGS) and 55 s (MCC) per run on one core; the whole workflow takes about
+# 15 minutes on two cores (README.md, "Calibration workflow").
 # Keys and defaults: workflow/schemas/config.schema.yaml.
 #
 # The parameters are the ones the two measured curves respond to: the shear modulus (log;
@@ -39,6 +40,7 @@ materials:
       particles.random.z_max: 1.1e-3
       press.tooling.diameter: 8.5e-4
       press.tooling.die_height: 1.2e-3
+      press.compaction.branch_pressures: [0.025 MPa, 0.075 MPa]
       press.rest.time: 2.0e-4
       press.hardness.plate_speed: 0.05
     parameters:

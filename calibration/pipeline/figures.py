@@ -171,7 +171,7 @@ def summary_text(ds: xr.Dataset) -> str:
         m = m.isel(parameter=np.flatnonzero(m["parameter_target"].values.astype(str) != ""))
         usable = m["usable"].values.astype(bool)
         failed = [
-            f"{p} ({s})"
+            f"{p} ({s if s != 'ok' else 'curves not on the whole grid'})"
             for p, s, u in zip(m["point"].values, m["run_status"].values, usable, strict=True)
             if not u
         ]

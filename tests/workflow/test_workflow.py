@@ -196,6 +196,7 @@ def tiny_run(tmp_path_factory):
     return work, args, proc
 
 
+@pytest.mark.workflow
 def test_tiny_config_end_to_end_dataset(tiny_run):
     import xarray as xr
 
@@ -257,26 +258,31 @@ def test_tiny_config_end_to_end_dataset(tiny_run):
     assert "## pgs" in (work / "results" / "report" / "summary.md").read_text()
 
 
+@pytest.mark.workflow
 def test_tiny_config_second_invocation_has_nothing_to_do(tiny_run):
     work, args, _ = tiny_run
     proc = snakemake("-n", *args)
     assert "Nothing to be done" in proc.stdout + proc.stderr
 
 
-def test_tiny_config_rerun_redoes_only_the_missing_run(tiny_run):
-    """A lost run file: the dry run plans that one DEM job (and what depends on it), no other."""
+@pytest.mark.workflow
+def test_tiny_config_rerun_redoes_only_the_missing_run(tiny_run, tmp_path):
+    """As after an interruption: the dataset, the responses and one run file are missing. The
+    dry run plans that one DEM job (and what depends on it), no other DEM job, no design."""
     work, args, _ = tiny_run
-    run = work / "results" / "dem" / "pgs" / "train001.nc"
-    keep = run.with_suffix(".kept")
-    run.rename(keep)
+    lost = [work / "results" / p for p in ("dataset.nc", "responses/pgs.nc", "dem/pgs/train001.nc")]
+    for k, path in enumerate(lost):
+        path.rename(tmp_path / str(k))
     try:
         counts = job_counts((p := snakemake("-n", *args)).stdout + p.stderr)
     finally:
-        keep.rename(run)
+        for k, path in enumerate(lost):
+            (tmp_path / str(k)).rename(path)
     assert counts.get("run_dem") == 1 and "sample_design" not in counts
-    assert counts.get("collect_dataset") == 1  # and what depends on the run
+    assert counts.get("gather_responses") == 1 and counts.get("collect_dataset") == 1
 
 
+@pytest.mark.workflow
 def test_tiny_config_report(tiny_run):
     work, args, _ = tiny_run
     snakemake("--report", str(work / "report.html"), *args)
