@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import contextlib
 import os
-import pickle
 from pathlib import Path
 
 import xarray as xr
 
-__all__ = ["atomic_path", "read_pickle", "write_netcdf", "write_pickle", "write_text"]
+__all__ = ["atomic_path", "write_netcdf", "write_text"]
 
 
 @contextlib.contextmanager
@@ -39,15 +38,3 @@ def write_text(text: str, path) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text)
     return Path(path)
-
-
-def write_pickle(obj, path) -> Path:
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        pickle.dump(obj, fh, protocol=pickle.HIGHEST_PROTOCOL)
-    return Path(path)
-
-
-def read_pickle(path):
-    """Load a pickle written by :func:`write_pickle` (only files this workflow wrote)."""
-    with open(path, "rb") as fh:
-        return pickle.load(fh)  # noqa: S301 - our own intermediate files

@@ -81,9 +81,10 @@ def test_identifiability_separates_the_identified_from_the_inert_parameter():
     np.testing.assert_array_equal(result.identified, [True, False])
     assert result.width[0] == pytest.approx(0.062, abs=0.01)
     assert result.width[1] > 0.9
-    # Intervals in physical units: bond strength 10^(5 + 2 u) Pa around u = 0.32.
-    assert 10 ** (5 + 2 * 0.28) < result.low[0] < 10 ** (5 + 2 * 0.30)
-    assert 10 ** (5 + 2 * 0.34) < result.high[0] < 10 ** (5 + 2 * 0.36)
+    # Intervals in physical units: the analytic near-optimal set u0 in [0.289, 0.351] (docstring)
+    # mapped by the log scale, bond strength = 10^(5 + 2 u0) Pa, within 0.01 in u0.
+    assert result.low[0] == pytest.approx(10 ** (5 + 2 * 0.289), rel=np.log(10) * 2 * 0.01)
+    assert result.high[0] == pytest.approx(10 ** (5 + 2 * 0.351), rel=np.log(10) * 2 * 0.01)
     assert result.low[1] == pytest.approx(0.1, abs=0.05) and result.high[1] == pytest.approx(0.7, abs=0.05)
     assert result.best == pytest.approx(np.hypot(0.02, 0.1), rel=1e-3)
     assert "bond_strength" in result.table()

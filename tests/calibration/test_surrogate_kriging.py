@@ -61,7 +61,11 @@ def test_curve_family_is_recovered_on_a_reduced_basis():
     the basis truncation (0.06 % of the variance) is most of the error."""
     U = optimal_latin_hypercube(25, 2, seed=2, iterations=20)
     model = CurveSurrogate(noise=True, n_restarts=1, seed=0).fit(U, saturating(U))
-    assert 1 <= model.n_components_ <= 5
+    # the basis is the smallest PCA basis of the standardised curves keeping 99.9 % (independent SVD)
+    y = saturating(U)
+    z = (y - y.mean(0)) / np.where(y.std(0) > 0, y.std(0), 1.0)
+    share = np.cumsum(np.linalg.svd(z, compute_uv=False) ** 2)
+    assert model.n_components_ == int(np.searchsorted(share / share[-1], 0.999) + 1)
     assert model.explained_variance_ratio_.sum() >= 0.999
     result = validate(model, TEST_U, saturating(TEST_U))
     assert result["R2"] > 0.998

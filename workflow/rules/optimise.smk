@@ -1,7 +1,11 @@
 rule optimise_parameters:
-    """NSGA-II on the surrogates (tabletability and compressibility misfits); knee point."""
+    """NSGA-II on the surrogates (tabletability and compressibility misfits); knee point.
+    The Kriging models are refitted here from the design and responses with the same seed
+    (deterministic), so no model object is ever stored as a pickle."""
     input:
-        models="results/surrogate/{material}.pkl",
+        design="results/design/{material}.nc",
+        responses="results/responses/{material}.nc",
+        diagnostics="results/surrogate/{material}.nc",
         measured=get_measured_files,
     output:
         optimised="results/optimise/{material}.nc",

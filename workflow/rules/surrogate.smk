@@ -4,7 +4,6 @@ rule fit_surrogate:
         design="results/design/{material}.nc",
         responses="results/responses/{material}.nc",
     output:
-        models="results/surrogate/{material}.pkl",
         diagnostics="results/surrogate/{material}.nc",
     log:
         "logs/surrogate/{material}.log",

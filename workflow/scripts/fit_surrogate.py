@@ -6,7 +6,7 @@ sys.stderr = sys.stdout = open(snakemake.log[0], "w")  # noqa: F821
 
 import xarray as xr  # noqa: E402
 
-from calibration.pipeline.io import write_netcdf, write_pickle  # noqa: E402
+from calibration.pipeline.io import write_netcdf  # noqa: E402
 from calibration.pipeline.settings import material_seed  # noqa: E402
 from calibration.pipeline.surrogate_stage import fit_surrogates  # noqa: E402
 
@@ -21,7 +21,6 @@ with xr.open_dataset(sm.input.responses) as responses, xr.open_dataset(sm.input.
         seed=material_seed(sm.config, "surrogate", sm.wildcards.material),
         n_sensitivity=s["n_sensitivity"],
     )
-write_pickle(models, sm.output.models)
 write_netcdf(diag, sm.output.diagnostics)
 for v in ("tensile_strength", "volume_reduction"):
     print(
