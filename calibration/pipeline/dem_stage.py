@@ -19,6 +19,7 @@ import copy
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import time
@@ -28,7 +29,7 @@ import yaml
 
 from calibration.dem_config import point_config
 
-__all__ = ["EXIT_STATUS", "apply_overrides", "run_config", "run_press"]
+__all__ = ["EXIT_STATUS", "apply_overrides", "estimate_wall_time", "run_config", "run_press"]
 
 EXIT_STATUS = {0: "ok", 1: "unstable", 3: "protocol stopped"}  # tabletdem press exit codes
 
@@ -63,6 +64,20 @@ def run_config(template_path, overrides: dict, values: dict, seed: int | None) -
     return point_config(cfg, values)
 
 
+def estimate_wall_time(cfg: dict, base_dir=None) -> float:
+    """Upper-bound wall time [s] of the press run of the config dict ``cfg`` on one thread: the
+    engine's cost estimate (what ``tabletdem press CONFIG --estimate-only`` prints). It builds
+    the packing, about 1 s with a warm Numba cache; raises ``dem.config.ConfigError``."""
+    from dem.config import build_simulation, config_from_dict
+    from dem.press.protocol import estimate_cost
+
+    run = config_from_dict(cfg, base_dir=base_dir)
+    if run.press is None:
+        raise ValueError("the run config has no 'press' block")
+    sim = build_simulation(run, threads=1)
+    return float(estimate_cost(sim, run.press.tooling, run.press.settings_for(run.time_step))["wall_time"])
+
+
 def _annotate(path: Path, attrs: dict) -> None:
     import netCDF4
 
@@ -75,7 +90,8 @@ def run_press(cfg: dict, out, work, threads: int = 1, keep_failed: bool = True, 
     """Run the press protocol of ``cfg`` into ``out`` with work folder ``work``.
 
     Returns ``{"exit_code", "status", "message", "wall_time"}``; the same go into the run
-    file's attributes ``workflow_exit_code``, ``workflow_status``, ``workflow_message``.  Exit
+    file's attributes ``workflow_exit_code``, ``workflow_status``, ``workflow_message``, with
+    ``workflow_slurm_job_id`` ($SLURM_JOB_ID, empty outside SLURM) and ``workflow_host``.  Exit
     codes 1 (unstable) and 3 (a stage could not reach its goal) still leave a run file with
     what was computed; with ``keep_failed`` it is kept as the point's (failed) result, otherwise
     RuntimeError.  Exit code 2 (config error) always raises."""
@@ -121,7 +137,15 @@ def run_press(cfg: dict, out, work, threads: int = 1, keep_failed: bool = True, 
     if code != 0 and not keep_failed:
         raise RuntimeError(f"tabletdem press exited with {code} ({status['status']}): {message}")
     _annotate(
-        raw, {"workflow_exit_code": code, "workflow_status": status["status"], "workflow_message": message}
+        raw,
+        {
+            "workflow_exit_code": code,
+            "workflow_status": status["status"],
+            "workflow_message": message,
+            # where it ran: the SLURM job (empty outside SLURM) and the host
+            "workflow_slurm_job_id": os.environ.get("SLURM_JOB_ID", ""),
+            "workflow_host": socket.gethostname(),
+        },
     )
     out.parent.mkdir(parents=True, exist_ok=True)
     os.replace(raw, out)

@@ -1,8 +1,12 @@
 """Stages of the workflow that need no DEM run: run-config overrides, atomic writes, the
-sensitivity estimator (analytic), the work-folder guard of the DEM stage, the design stage."""
+sensitivity estimator (analytic), the work-folder guard of the DEM stage, the design stage, the
+press cost estimate behind the DEM jobs' time limit."""
 
 from __future__ import annotations
 
+import re
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +14,7 @@ import pytest
 import yaml
 
 from calibration.parameters import ParameterSpace
-from calibration.pipeline.dem_stage import apply_overrides, run_config, run_press
+from calibration.pipeline.dem_stage import apply_overrides, estimate_wall_time, run_config, run_press
 from calibration.pipeline.design_stage import design_dataset, point_values
 from calibration.pipeline.io import atomic_path, write_text
 from calibration.pipeline.surrogate_stage import sensitivities
@@ -102,3 +106,21 @@ def test_run_press_clears_a_work_folder_of_another_config_and_raises_on_config_e
     with pytest.raises(RuntimeError, match="exited with 2"):
         run_press({"seed": 1}, tmp_path / "p.nc", work)
     assert not (work / "stage_fill.nc").exists() and not (tmp_path / "p.nc").exists()
+
+
+def test_wall_time_estimate_is_the_one_tabletdem_press_prints(tmp_path):
+    """The workflow's time limit of a DEM job starts from the estimate that
+    ``tabletdem press CONFIG --estimate-only`` prints (minutes to 0.1, on one thread)."""
+    tiny = yaml.safe_load((ROOT / "config" / "tiny.yaml").read_text())
+    cfg = run_config(TEMPLATE, tiny["materials"]["pgs"]["overrides"], {}, 11)
+    path = tmp_path / "run.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    cmd = [sys.executable, "-m", "dem", "press", str(path), "-o", str(tmp_path / "x.nc"), "--estimate-only",
+           "--threads", "1"]  # fmt: skip
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd=TEMPLATE.parent).stdout
+    minutes = float(re.search(r"about ([0-9.]+) min on 1 thread", out).group(1))
+    seconds = estimate_wall_time(cfg, base_dir=TEMPLATE.parent)
+    assert seconds > 10 and round(seconds / 60, 1) == pytest.approx(minutes)
+    assert not (tmp_path / "x.nc").exists()
+    with pytest.raises(Exception, match="die_height|tooling"):
+        estimate_wall_time(apply_overrides(cfg, {"press.tooling.die_height": -1.0}))

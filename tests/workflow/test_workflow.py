@@ -173,7 +173,9 @@ def test_slurm_profile_names_real_options_and_rules():
     )
     for key in ("set-resources", "set-threads"):
         assert set(profile[key]) <= rules, key
-    assert {"runtime", "mem_mb", "cpus_per_task"} <= set(profile["set-resources"]["run_dem"])
+    # the DEM jobs' time limit is the rules' own (get_dem_runtime, from the cost estimate)
+    assert {"mem_mb", "cpus_per_task"} <= set(profile["set-resources"]["run_dem"])
+    assert "runtime" not in profile["set-resources"]["run_dem"]
     assert {"slurm_partition", "runtime", "mem_mb"} <= set(profile["default-resources"])
     help_text = snakemake("--help").stdout
     plugin_keys = {"slurm-init-seconds-before-status-checks"}  # options of the slurm executor plugin

@@ -1,5 +1,8 @@
 # Config validation, wildcard constraints and the get_* helpers of every rule.
+import functools
+import math
 import re
+import types
 from pathlib import Path
 
 from snakemake.utils import min_version, validate
@@ -45,6 +48,33 @@ def get_material(wildcards):
 def get_template(wildcards):
     template = get_material(wildcards)["template"]
     return project_path(template or f"data/reference/templates/{wildcards.material}.yaml")
+
+
+# Time limit of a press run (rules run_dem, run_verification; the SLURM job's --time): a fixed
+# allowance for start-up (imports, Numba compilation on a cold cache, the packing) plus a safety
+# factor on the engine's upper-bound cost estimate, which assumes a fixed rate per thread.
+DEM_RUNTIME_START = 10  # [min]
+DEM_RUNTIME_FACTOR = 3
+
+
+@functools.cache
+def press_wall_time(material):
+    """Upper-bound wall time [s] of one press run of ``material`` on one thread (the runs of a
+    material differ only by parameter values, which leave the step count unchanged)."""
+    from calibration.pipeline.dem_stage import estimate_wall_time, run_config
+
+    template = get_template(types.SimpleNamespace(material=material))
+    cfg = run_config(template, config["materials"][material]["overrides"], {}, config["seeds"]["dem"])
+    try:
+        return estimate_wall_time(cfg, base_dir=Path(template).parent)
+    except Exception as err:
+        raise WorkflowError(f"material '{material}': no cost estimate of its press runs: {err}") from None
+
+
+def get_dem_runtime(wildcards, threads):
+    """The time limit [min] of one press run of ``wildcards.material`` on ``threads`` threads."""
+    seconds = press_wall_time(wildcards.material) / max(int(threads), 1)
+    return DEM_RUNTIME_START + math.ceil(DEM_RUNTIME_FACTOR * seconds / 60)
 
 
 def get_measured_name(material):

@@ -13,6 +13,8 @@ rule run_dem:
         material=get_material,
         work=lambda wildcards: f"results/dem/{wildcards.material}/{wildcards.point}.work",
     threads: 1
+    resources:
+        runtime=get_dem_runtime,
     conda:
         "../envs/tabletdem.yaml"
     script:

@@ -11,6 +11,8 @@ rule run_verification:
         material=get_material,
         work=lambda wildcards: f"results/verify/{wildcards.material}/run.work",
     threads: 1
+    resources:
+        runtime=get_dem_runtime,
     conda:
         "../envs/tabletdem.yaml"
     script:

@@ -3,7 +3,9 @@
 #
 #   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml --replace-workflow-config
 #
-# Set slurm_partition (and slurm_account where the cluster wants one) to your cluster's values.
+# Set slurm_partition (and slurm_account where the cluster wants one) to your cluster's values,
+# here or on the command line (--default-resources slurm_partition=... slurm_account=...; that
+# replaces the whole default-resources list, so repeat runtime and mem_mb there).
 # Each DEM run (run_dem, run_verification) is one SLURM job with its own threads, memory and
 # time limit; everything else is small and short. A job that hits its limit loses nothing but
 # itself: its press run resumes from the last finished stage (results/dem/<m>/<p>.work/) when
@@ -29,16 +31,15 @@ set-threads:
   run_dem: 4
   run_verification: 4
 
-# Per-rule resources. The DEM rule's numbers fit config/paper.yaml (the reference-data scale,
-# ~3,000 primaries and five tablets a run: about 5-15 min on 4 threads); scale them with the run
-# size (`tabletdem press CONFIG --estimate-only` prints a run's cost).
+# Per-rule resources. The time limit (runtime) of the DEM jobs is the rule's own: from the press
+# run's cost estimate (`tabletdem press CONFIG --estimate-only`) and the threads, see
+# get_dem_runtime in workflow/rules/common.smk (config/paper.yaml on 4 threads: 25-40 min).
+# Memory and cores fit config/paper.yaml (~3,000 primaries, five tablets a run).
 set-resources:
   run_dem:
-    runtime: 120
     mem_mb: 4000
     cpus_per_task: 4
   run_verification:
-    runtime: 120
     mem_mb: 4000
     cpus_per_task: 4
   fit_surrogate:
