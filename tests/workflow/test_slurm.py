@@ -20,6 +20,7 @@ import math
 import os
 import shutil
 import subprocess
+import types
 from pathlib import Path
 
 import pytest
@@ -129,21 +130,22 @@ def local_run(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def slurm_run(cluster, tmp_path_factory):
-    """Both invocations: ``(work, failed, rerun, runs_after_failure)``; the last is
-    ``{run file: (mtime_ns, attrs)}`` of the DEM runs that the first invocation finished."""
+    """Both invocations: ``work``, ``failed`` and ``rerun`` (the processes), and what the first
+    one left: ``runs = {run file: (mtime_ns, attrs)}`` and ``dataset`` (whether it exists)."""
     work = tmp_path_factory.mktemp("tiny_slurm")
     blocker = work / "results" / "dem" / "pgs" / f"{BLOCKED}.work"
     blocker.parent.mkdir(parents=True)
     blocker.write_text("a file where the run's work folder belongs\n")
     failed = snakemake_slurm(work)
     runs = {p: (p.stat().st_mtime_ns, run_attrs(p)) for p in (work / "results" / "dem" / "pgs").glob("*.nc")}
+    dataset = (work / "results" / "dataset.nc").exists()
     blocker.unlink()
     rerun = snakemake_slurm(work)
-    return work, failed, rerun, runs
+    return types.SimpleNamespace(work=work, failed=failed, rerun=rerun, runs=runs, dataset=dataset)
 
 
 def test_failing_job_fails_the_pipeline_with_its_reason(slurm_run):
-    work, failed, _, runs = slurm_run
+    failed = slurm_run.failed
     out = failed.stdout + failed.stderr
     assert failed.returncode == 1, out[-4000:]
     errors = out.split("Error in rule ")[1:]
@@ -154,21 +156,21 @@ def test_failing_job_fails_the_pipeline_with_its_reason(slurm_run):
     assert f"FileExistsError: [Errno 17] File exists: 'results/dem/pgs/{BLOCKED}.work'" in errors[0]
     cfg = config_of("tiny.yaml")
     n_points = cfg["design"]["n_train"] + cfg["design"]["n_test"]
-    assert len(runs) == n_points - 1 and not (work / "results" / "dataset.nc").exists()
+    assert len(slurm_run.runs) == n_points - 1 and not slurm_run.dataset
 
 
 def test_rerun_resumes_without_redoing_finished_jobs(slurm_run):
-    work, _, rerun, runs = slurm_run
+    rerun = slurm_run.rerun
     out = rerun.stdout + rerun.stderr
     assert rerun.returncode == 0, out[-4000:]
     counts = job_counts(out)
     assert counts["run_dem"] == 1 and "sample_design" not in counts, counts
-    for path, (mtime, attrs) in runs.items():
+    for path, (mtime, attrs) in slurm_run.runs.items():
         assert path.stat().st_mtime_ns == mtime and run_attrs(path) == attrs, path.name
 
 
 def test_every_dem_run_was_its_own_slurm_job(slurm_run):
-    work, *_ = slurm_run
+    work = slurm_run.work
     files = sorted((work / "results" / "dem" / "pgs").glob("*.nc")) + [work / "results/verify/pgs/run.nc"]
     ids = [run_attrs(p)["workflow_slurm_job_id"] for p in files]
     assert all(i.isdigit() for i in ids) and len(set(ids)) == len(files), ids
@@ -190,7 +192,7 @@ def test_dataset_equals_the_local_run(slurm_run, local_run):
     git_revision, config_sha256, seeds) is the same for two runs of one tree and config."""
     import xarray as xr
 
-    work, *_ = slurm_run
+    work = slurm_run.work
     with (
         xr.open_dataset(local_run / "results" / "dataset.nc") as a,
         xr.open_dataset(work / "results" / "dataset.nc") as b,
