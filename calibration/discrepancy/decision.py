@@ -1,0 +1,90 @@
+"""Decision rules: detection D0 (§4.4) and naming (§4.6).
+
+D0: "discrepancy detected" when ``min(p(chi2_0), p(max_s chi2_s)) < alpha / 2`` (the two
+bootstrap p-values Bonferroni-combined, so D0 has family-wise level alpha).
+
+Naming, with ``k*`` the testable candidate of largest ``LR``:
+
+(a) ``LR_k* >`` the bootstrap (1 - alpha) quantile of ``max_k LR*`` over testable candidates;
+(b) ``phi_k*`` strictly inside ``(0, upper)`` and its profile-likelihood interval excludes 0
+    (``LR_k* >`` 2.706, the 95 % point of the boundary mixture 1/2 chi2_0 + 1/2 chi2_1);
+(c) held-out improvement: one-sided p < ``heldout_alpha`` and the held-out whitened SSE drops;
+(d) margin ``LR_k* - LR_2nd >= margin`` (default 6) over every other fitted candidate.
+
+Outcomes: an untestable candidate (fitted anyway) with ``LR >= LR_k*`` that passes (a) ->
+``untestable``; (a)-(c) pass, (d) fails -> ``ambiguous`` {k*, 2nd}; (a)-(d) -> ``named``; (a)
+fails or (b)/(c) fail -> ``unexplained`` (never a name).
+"""
+
+from __future__ import annotations
+
+BOUNDARY_CHI2_95 = 2.705543  # 95 % point of 1/2 chi2_0 + 1/2 chi2_1
+
+
+def detect(p_chi2: float, p_maxseg: float, alpha: float) -> bool:
+    return min(p_chi2, p_maxseg) < alpha / 2.0
+
+
+def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_alpha: float) -> dict:
+    """``fitted``: dicts with ``name, testable, LR, phi, upper, heldout {p, dSSE}``.  Returns
+    ``{decision, effect, alternatives, checks, reason}``."""
+    test = sorted((f for f in fitted if f["testable"]), key=lambda f: -f["LR"])
+    untest = sorted((f for f in fitted if not f["testable"]), key=lambda f: -f["LR"])
+    best = test[0] if test else None
+    ub = untest[0] if untest else None
+    lr_best = best["LR"] if best else -float("inf")
+    if ub is not None and ub["LR"] > lr_threshold and ub["LR"] >= lr_best:
+        return {
+            "decision": "untestable",
+            "effect": None,
+            "alternatives": [ub["name"]],
+            "checks": {},
+            "reason": f"{ub['name']} explains the residual best (LR {ub['LR']:.3g}) but cannot be tested "
+            f"with these data: {ub['reason']}",
+        }
+    if best is None:
+        return {
+            "decision": "unexplained",
+            "effect": None,
+            "alternatives": [],
+            "checks": {},
+            "reason": "no testable candidate",
+        }
+    ho = best.get("heldout") or {}
+    checks = {
+        "a_lr_exceeds_null": bool(best["LR"] > lr_threshold),
+        "b_inside_bounds_and_interval": bool(
+            0.0 < best["phi"] < best["upper"] * (1 - 1e-6) and best["LR"] > BOUNDARY_CHI2_95
+        ),
+        "c_heldout_improves": bool(ho.get("p") is not None and ho["p"] < heldout_alpha and ho["dSSE"] > 0),
+    }
+    others = [f for f in fitted if f is not best]
+    second = max(others, key=lambda f: f["LR"]) if others else None
+    checks["d_margin"] = bool(second is None or best["LR"] - second["LR"] >= margin)
+    if not checks["a_lr_exceeds_null"]:
+        return {
+            "decision": "unexplained",
+            "effect": None,
+            "alternatives": [],
+            "checks": checks,
+            "reason": f"best LR {best['LR']:.3g} ({best['name']}) below the null threshold "
+            f"{lr_threshold:.3g}",
+        }
+    if not (checks["b_inside_bounds_and_interval"] and checks["c_heldout_improves"]):
+        failed = [k for k in ("b_inside_bounds_and_interval", "c_heldout_improves") if not checks[k]]
+        return {
+            "decision": "unexplained",
+            "effect": None,
+            "alternatives": [best["name"]],
+            "checks": checks,
+            "reason": f"{best['name']} fails {', '.join(failed)}",
+        }
+    if not checks["d_margin"]:
+        return {
+            "decision": "ambiguous",
+            "effect": None,
+            "alternatives": [best["name"], second["name"]],
+            "checks": checks,
+            "reason": f"LR margin {best['LR'] - second['LR']:.3g} < {margin} over {second['name']}",
+        }
+    return {"decision": "named", "effect": best["name"], "alternatives": [], "checks": checks, "reason": ""}

@@ -1,0 +1,164 @@
+"""Whitened least-squares fits on the training entries.
+
+``z(x) = L^-1 (y - m(x))[train]`` with ``x`` = theta plus any free effect strengths (see
+:class:`~calibration.discrepancy.model.Packing`), fitted in unit-box coordinates by
+``scipy.optimize.least_squares`` within bounds, multi-start (the centre of the box, the warm
+start if given, and ``n_starts - 1`` seeded uniform starts).  The whitened Jacobian
+``J = -dz/du`` (central differences, one-sided at the bounds) gives the projector
+``P_perp = I - Q Q^T`` (``Q`` an orthonormal basis of span(J)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from calibration.discrepancy.model import Packing
+from calibration.discrepancy.noise import Whitener
+
+FIT_DEFAULTS = {"n_starts": 4, "max_nfev": 200, "lr_tol": 1e-6}
+
+
+@dataclass
+class Problem:
+    """What a fit needs: the packing, the layout, the data ``y (n_obs,)`` and the whitener of
+    the training entries."""
+
+    packing: Packing
+    layout: object
+    y: np.ndarray
+    white: Whitener
+
+    def residual_u(self, u: np.ndarray) -> np.ndarray:
+        return self.white(self.y - self.packing.predict(self.packing.to_x(u), self.layout))
+
+
+@dataclass
+class FitResult:
+    x: np.ndarray  # parameters (SI) in packing order
+    u: np.ndarray  # unit-box coordinates
+    chi2: float
+    z: np.ndarray  # whitened training residual
+    J: np.ndarray  # -dz/du (n_train, n_par)
+    m: np.ndarray  # full prediction (n_obs,)
+    names: list
+
+
+def model_jacobian(packing: Packing, layout, u: np.ndarray, h: float = 1e-4) -> np.ndarray:
+    """``dm/du`` (n_obs, n_par) of the prediction: central differences, one-sided at the box edges."""
+    cols = []
+    for j in range(len(u)):
+        up, dn = u.copy(), u.copy()
+        a, b = min(h, 1.0 - u[j]), min(h, u[j])
+        up[j] += a
+        dn[j] -= b
+        cols.append(
+            (packing.predict(packing.to_x(up), layout) - packing.predict(packing.to_x(dn), layout)) / (a + b)
+        )
+    return np.column_stack(cols)
+
+
+def jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
+    """Whitened ``J = -dz/du`` (n_train, n_par)."""
+    return problem.white(model_jacobian(problem.packing, problem.layout, u))
+
+
+def _fit(problem: Problem, starts, max_nfev: int) -> FitResult:
+    best = None
+    n = len(problem.packing.low)
+    for u0 in starts:
+        u0 = np.clip(np.asarray(u0, float), 0.0, 1.0)
+        r = least_squares(
+            problem.residual_u,
+            u0,
+            bounds=(np.zeros(n), np.ones(n)),
+            method="trf",
+            x_scale=1.0,
+            max_nfev=max_nfev,
+            xtol=1e-10,
+            ftol=1e-10,
+            gtol=1e-10,
+        )
+        chi2 = float(r.fun @ r.fun)
+        if best is None or chi2 < best[0]:
+            best = (chi2, r.x)
+    u = best[1]
+    x = problem.packing.to_x(u)
+    z = problem.residual_u(u)
+    return FitResult(
+        x,
+        u,
+        float(z @ z),
+        z,
+        jacobian(problem, u),
+        problem.packing.predict(x, problem.layout),
+        problem.packing.names,
+    )
+
+
+def fit(
+    problem: Problem,
+    rng: np.random.Generator,
+    n_starts: int = 4,
+    warm: np.ndarray | None = None,
+    max_nfev: int = 200,
+) -> FitResult:
+    """Multi-start fit; ``warm`` (SI parameters) is always one of the starts."""
+    n = len(problem.packing.low)
+    starts = [np.full(n, 0.5)]
+    if warm is not None:
+        starts.insert(0, problem.packing.to_u(warm))
+    starts += [rng.random(n) for _ in range(max(n_starts - len(starts), 0))]
+    return _fit(problem, starts, max_nfev)
+
+
+def extended_fit(
+    problem: Problem,
+    base: FitResult,
+    candidate,
+    rng: np.random.Generator,
+    lr_tol: float = 1e-6,
+    max_nfev: int = 200,
+    score_step: float | None = None,
+) -> FitResult:
+    """Fit (theta, free effects, phi_k) warm-started from ``base`` at phi_k = 0, the probe and
+    ``score_step`` (a linearised estimate); asserts ``chi2_0 - chi2_k >= -lr_tol (1 + chi2_0)``."""
+    ub = problem.packing.to_u(base.x)
+    steps = {0.0, candidate.probe / candidate.upper, 0.5}
+    if score_step is not None and np.isfinite(score_step):
+        steps.add(float(np.clip(score_step / candidate.upper, 0.0, 1.0)))
+    starts = [np.append(ub, s) for s in sorted(steps)]
+    res = _fit(problem, starts, max_nfev)
+    lr = base.chi2 - res.chi2
+    if lr < -lr_tol * (1.0 + base.chi2):
+        raise AssertionError(
+            f"extended fit with {candidate.name} raised chi2 ({base.chi2:.6g} -> {res.chi2:.6g}); "
+            "the warm start at phi = 0 should make that impossible"
+        )
+    return res
+
+
+def profile_chi2(
+    problem: Problem, fixed_value: float, candidate, warm: FitResult, max_nfev: int = 200
+) -> float:
+    """chi2 minimised over the other parameters with the last one (phi_k) held at ``fixed_value``."""
+    pk = problem.packing
+    sub = Packing(pk.model, pk.free[:-1], {**pk.fixed, candidate.name: float(fixed_value)})
+    sp = Problem(sub, problem.layout, problem.y, problem.white)
+    res = _fit(sp, [sub.to_u(warm.x[:-1])], max_nfev)
+    return res.chi2
+
+
+def projector_basis(J: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal basis ``Q`` of span(J) (rank-revealing SVD)."""
+    if J.size == 0:
+        return np.zeros((J.shape[0], 0))
+    U, s, _ = np.linalg.svd(J, full_matrices=False)
+    return U[:, s > rtol * max(s[0], 1e-300)]
+
+
+def perp(Q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``P_perp v = v - Q Q^T v``."""
+    return v - Q @ (Q.T @ v)

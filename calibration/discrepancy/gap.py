@@ -1,0 +1,77 @@
+"""Held-out gap (§4.8) and the held-out improvement test of rule (c).
+
+Whitened RMSE ``R = sqrt(mean z^2)`` of a set of held-out entries (whitened with the Cholesky
+factor of their own Sigma block, so correlated neighbours count once); ``R ~ 1`` is the noise
+floor.  Excess discrepancy ``D = sqrt(max(R^2 - 1, 0))``, gap closure ``1 - D_after / D_before``
+(None when ``D_before = 0``).  Reported per segment and overall, for held-out blocks
+(interpolation) and the held-out condition (a strength level, extrapolation) separately, with
+the raw-unit RMSE.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import norm
+
+from calibration.discrepancy.noise import Whitener
+
+
+def _rd(y, m, sigma, idx) -> dict:
+    z = Whitener(sigma, idx)(y - m)
+    r = float(np.sqrt(np.mean(z**2)))
+    return {
+        "R": r,
+        "D": float(np.sqrt(max(r * r - 1.0, 0.0))),
+        "n": int(len(idx)),
+        "rmse_raw": float(np.sqrt(np.mean((y - m)[idx] ** 2))),
+    }
+
+
+def heldout_gap(y: np.ndarray, m: np.ndarray, sigma: np.ndarray, layout) -> dict:
+    """``{kind: {"overall": {R, D, n, rmse_raw}, "segments": {segment: {...}}}}`` for kind in
+    ``block``, ``condition``, ``all``."""
+    out = {}
+    for kind in ("block", "condition", "all"):
+        mask = layout.heldout != "" if kind == "all" else layout.heldout == kind
+        idx = np.flatnonzero(mask)
+        if idx.size == 0:
+            continue
+        segs = {}
+        for s in dict.fromkeys(layout.segment[idx].tolist()):
+            segs[str(s)] = _rd(y, m, sigma, idx[layout.segment[idx] == s])
+        out[kind] = {"overall": _rd(y, m, sigma, idx), "segments": segs}
+    return out
+
+
+def closure(before: dict, after: dict) -> dict:
+    """Gap closure ``1 - D_after / D_before`` for every entry present in both."""
+
+    def one(b, a):
+        return None if b["D"] <= 0 else float(1.0 - a["D"] / b["D"])
+
+    out = {}
+    for kind, b in before.items():
+        a = after[kind]
+        out[kind] = {
+            "overall": one(b["overall"], a["overall"]),
+            "segments": {s: one(v, a["segments"][s]) for s, v in b["segments"].items()},
+        }
+    return out
+
+
+def heldout_improvement(y, m0, mk, sigma, layout) -> dict:
+    """Rule (c): paired one-sided test that the extended model's held-out change ``delta``
+    moves towards the data.  With ``r0 = L_h^-1 (y - m0)`` and ``d = L_h^-1 (mk - m0)`` on all
+    held-out entries, ``T = r0^T d / |d| ~ N(0, 1)`` when the change is unrelated to the
+    held-out data (they are not used by the fits); the whitened SSE drops by ``2 r0^T d - |d|^2``."""
+    idx = np.flatnonzero(layout.heldout != "")
+    if idx.size == 0:
+        return {"T": None, "p": None, "dSSE": None, "passed": False}
+    W = Whitener(sigma, idx)
+    r0, d = W(y - m0), W(mk - m0)
+    nd = float(np.linalg.norm(d))
+    if nd == 0:
+        return {"T": 0.0, "p": 1.0, "dSSE": 0.0, "passed": False}
+    t = float(r0 @ d) / nd
+    dsse = float(2 * r0 @ d - nd * nd)
+    return {"T": t, "p": float(norm.sf(t)), "dSSE": dsse}

@@ -1,0 +1,380 @@
+"""``run_discrepancy``: locate, name, add and check a missing effect (§4.1-4.8).
+
+Per iteration (at most ``decision.max_additions`` additions, greedy §4.7): fit theta (plus the
+effects already added) on the training entries, fingerprint and score every other candidate,
+build the bootstrap null, decide D0; if detected, refit the shortlist (top ``shortlist``
+testable candidates by score, those with bootstrap score p < alpha, and every untestable one
+with a signal), apply the naming rules, and on a name add the effect and go on.  The held-out
+gap is reported before (baseline) and after (final model), both with the first iteration's
+Sigma.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from calibration.discrepancy.bootstrap import BOOTSTRAP_DEFAULTS, Null, bootstrap_null, segment_stats
+from calibration.discrepancy.decision import detect, name_effect
+from calibration.discrepancy.fit import FIT_DEFAULTS, Problem, extended_fit, fit, profile_chi2
+from calibration.discrepancy.gap import closure, heldout_gap, heldout_improvement
+from calibration.discrepancy.model import Packing
+from calibration.discrepancy.noise import (
+    NOISE_DEFAULTS,
+    Whitener,
+    check_noise_config,
+    measurement_covariance,
+    total_covariance,
+)
+from calibration.discrepancy.observations import LAYOUT_DEFAULTS, CurveSet, Layout, check_layout_config
+from calibration.discrepancy.screening import (
+    confusability,
+    fingerprints,
+    minimum_detectable,
+    scores,
+    segment_profile,
+)
+
+DECISION_DEFAULTS = {
+    "alpha": 0.05,
+    "margin": 6.0,
+    "heldout_alpha": 0.05,
+    "max_additions": 2,
+    "shortlist": 3,
+    "iota_min": 0.15,
+    "power": 0.8,
+}
+DEFAULTS = {
+    "layout": LAYOUT_DEFAULTS,
+    "noise": NOISE_DEFAULTS,
+    "fit": FIT_DEFAULTS,
+    "bootstrap": BOOTSTRAP_DEFAULTS,
+    "decision": DECISION_DEFAULTS,
+}
+_RANGES = {
+    ("fit", "n_starts"): (int, 1, 50),
+    ("fit", "max_nfev"): (int, 10, 10000),
+    ("fit", "lr_tol"): (float, 0, 1),
+    ("bootstrap", "B"): (int, 20, 100000),
+    ("bootstrap", "refit_steps"): (int, 1, 20),
+    ("decision", "alpha"): (float, 1e-4, 0.5),
+    ("decision", "margin"): (float, 0, 1e6),
+    ("decision", "heldout_alpha"): (float, 1e-4, 0.5),
+    ("decision", "max_additions"): (int, 0, 2),
+    ("decision", "shortlist"): (int, 1, 50),
+    ("decision", "iota_min"): (float, 0, 0.99),
+    ("decision", "power"): (float, 0.5, 0.999),
+}
+
+
+def resolve_config(config: dict | None) -> dict:
+    """Defaults merged with ``config``; ``ValueError`` names a bad key and its allowed range."""
+    config = dict(config or {})
+    unknown = set(config) - set(DEFAULTS)
+    if unknown:
+        raise ValueError(f"unknown config section(s) {sorted(unknown)}; allowed: {sorted(DEFAULTS)}")
+    cfg = {
+        "layout": check_layout_config(config.get("layout")),
+        "noise": check_noise_config(config.get("noise")),
+    }
+    for sec in ("fit", "bootstrap", "decision"):
+        given = dict(config.get(sec) or {})
+        bad = set(given) - set(DEFAULTS[sec])
+        if bad:
+            raise ValueError(f"unknown {sec} config key(s) {sorted(bad)}; allowed: {sorted(DEFAULTS[sec])}")
+        cfg[sec] = {**DEFAULTS[sec], **given}
+        for key, v in cfg[sec].items():
+            typ, lo, hi = _RANGES[(sec, key)]
+            ok = isinstance(v, int) and not isinstance(v, bool) if typ is int else isinstance(v, int | float)
+            if not ok or not lo <= v <= hi:
+                raise ValueError(
+                    f"{sec}.{key} = {v!r}: must be {'an integer' if typ is int else 'a number'} "
+                    f"in [{lo}, {hi}]"
+                )
+    return cfg
+
+
+def config_hash(cfg: dict) -> str:
+    return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _f(v):
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _delta_aicc(lr: float, n: int, p: int) -> float | None:
+    if n - p - 2 <= 0:
+        return None
+    return -lr + 2.0 + 2 * (p + 1) * (p + 2) / (n - p - 2) - 2 * p * (p + 1) / (n - p - 1)
+
+
+def _profile_interval(problem: Problem, ext, cand, level: float = 3.841) -> tuple[float, float]:
+    """95 % profile-likelihood interval of phi_k (last parameter of ``ext``)."""
+    phi = float(ext.x[-1])
+
+    def g(v):
+        return profile_chi2(problem, v, cand, ext) - ext.chi2 - level
+
+    lo = 0.0 if g(0.0) <= 0 else brentq(g, 0.0, phi, xtol=1e-4 * cand.upper)
+    hi = cand.upper if g(cand.upper) <= 0 else brentq(g, phi, cand.upper, xtol=1e-4 * cand.upper)
+    return lo, hi
+
+
+def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cfg, rng_fit, rng_boot):
+    dcfg = cfg["decision"]
+    sigma = total_covariance(sigma_meas, sigma_model, y, layout, cfg["noise"])
+    train = np.flatnonzero(layout.train)
+    W = Whitener(sigma, train)
+    packing = Packing(model, tuple(added))
+    problem = Problem(packing, layout, y, W)
+    base = fit(problem, rng_fit, cfg["fit"]["n_starts"], warm=warm, max_nfev=cfg["fit"]["max_nfev"])
+    fps = fingerprints(problem, base, model.candidates, dcfg["iota_min"])
+    minimum_detectable(fps, model.candidates, dcfg["alpha"], dcfg["power"])
+    t = scores(fps, base.z)
+    for f, tk in zip(fps, t, strict=True):
+        f.score = float(tk)
+    null = bootstrap_null(
+        problem,
+        base,
+        fps,
+        sigma_meas,
+        sigma_model,
+        n_rep,
+        cfg["noise"],
+        rng_boot,
+        cfg["bootstrap"]["B"],
+        cfg["bootstrap"]["refit_steps"],
+    )
+    segs = layout.segment[train]
+    seg_obs = segment_stats(base.z, segs, null.segments)
+    p_chi2 = Null.pvalue(null.chi2, base.chi2)
+    p_seg = Null.pvalue(null.seg.max(axis=1), float(seg_obs.max()))
+    dmap = {}
+    for j, s in enumerate(null.segments):
+        z = base.z[segs == s]
+        lag1 = float(np.corrcoef(z[:-1], z[1:])[0, 1]) if len(z) > 2 else None
+        dmap[s] = {
+            "chi2_per_n": float(z @ z / len(z)),
+            "n": int(len(z)),
+            "bias": float(z.mean()),
+            "lag1_autocorr": _f(lag1),
+            "p": Null.pvalue(null.seg[:, j], float(seg_obs[j])),
+        }
+    detected = detect(p_chi2, p_seg, dcfg["alpha"])
+    by = {c.name: c for c in model.candidates}
+    conf = confusability(fps)
+    table = {}
+    for k, f in enumerate(fps):
+        table[f.name] = {
+            "score": f.score,
+            "score_p": Null.pvalue(null.scores[:, k], f.score) if f.testable else None,
+            "identifiability": f.iota,
+            "testable": f.testable,
+            "reason": f.reason,
+            "mde": _f(f.mde),
+            "units": by[f.name].units,
+            "LR": None,
+            "delta_bic": None,
+            "delta_aicc": None,
+            "p_value": None,
+            "strength": None,
+            "heldout": None,
+            "fitted": False,
+            "segment_profile": segment_profile(f, segs),
+            "confusability": {g.name: float(conf[k, j]) for j, g in enumerate(fps) if j != k},
+        }
+    out = {
+        "added": list(added),
+        "theta": dict(zip(packing.names, map(float, base.x), strict=True)),
+        "chi2": base.chi2,
+        "n_train": int(len(train)),
+        "p_chi2": p_chi2,
+        "p_max_segment": p_seg,
+        "detected": bool(detected),
+        "discrepancy_map": dmap,
+        "candidates": table,
+        "thresholds": {
+            "chi2": null.quantile("chi2", dcfg["alpha"]),
+            "max_lr": null.quantile("max_lr", dcfg["alpha"]),
+            "max_score": null.quantile("max_score", dcfg["alpha"]),
+        },
+        "base": base,
+        "sigma": sigma,
+        "problem": problem,
+        "null_p": {"chi2": p_chi2, "max_segment": p_seg},
+    }
+    if not detected:
+        out.update(
+            decision={
+                "decision": "none",
+                "effect": None,
+                "alternatives": [],
+                "checks": {},
+                "reason": "no discrepancy beyond the bootstrap null (D0 not fired)",
+            }
+        )
+        return out
+    testable = sorted((f for f in fps if f.testable), key=lambda f: -f.score)
+    pick = {f.name for f in testable[: dcfg["shortlist"]] if f.score > 0}
+    pick |= {f.name for f in testable if table[f.name]["score_p"] < dcfg["alpha"]}
+    pick |= {f.name for f in fps if not f.testable and np.any(f.G)}
+    fitted, exts = [], {}
+    n = len(train)
+    for f in fps:
+        if f.name not in pick:
+            continue
+        cand = by[f.name]
+        pk = Packing(model, tuple(added) + (f.name,))
+        pr = Problem(pk, layout, y, W)
+        nf = float(np.linalg.norm(f.F))
+        step = None
+        if f.score > 0 and nf > 0:
+            step = (
+                f.score / nf if cand.kind == "mean" else cand.probe * math.sqrt(f.score / (nf * cand.probe))
+            )
+        ext = extended_fit(pr, base, cand, rng_fit, cfg["fit"]["lr_tol"], cfg["fit"]["max_nfev"], step)
+        lr = max(base.chi2 - ext.chi2, 0.0)
+        phi = float(ext.x[-1])
+        try:
+            cov = np.linalg.inv(ext.J.T @ ext.J)
+            se = float(math.sqrt(max(cov[-1, -1], 0.0)) * cand.upper)
+        except np.linalg.LinAlgError:
+            se = math.inf
+        ho = heldout_improvement(y, base.m, ext.m, sigma, layout)
+        row = table[f.name]
+        row.update(
+            fitted=True,
+            LR=lr,
+            delta_bic=-lr + math.log(n),
+            delta_aicc=_delta_aicc(lr, n, len(base.x)),
+            p_value=Null.pvalue(null.max_lr, lr) if f.testable else None,
+            strength={
+                "value": phi,
+                "low": max(phi - 1.96 * se, 0.0) if math.isfinite(se) else 0.0,
+                "high": _f(min(phi + 1.96 * se, cand.upper)),
+                "units": cand.units,
+                "interval": "wald",
+            },
+            heldout=ho,
+        )
+        fitted.append(
+            {
+                "name": f.name,
+                "testable": f.testable,
+                "LR": lr,
+                "phi": phi,
+                "upper": cand.upper,
+                "heldout": ho,
+                "reason": f.reason,
+            }
+        )
+        exts[f.name] = (pr, ext)
+    verdict = name_effect(fitted, out["thresholds"]["max_lr"], dcfg["margin"], dcfg["heldout_alpha"])
+    if verdict["decision"] == "named":
+        k = verdict["effect"]
+        pr, ext = exts[k]
+        lo, hi = _profile_interval(pr, ext, by[k])
+        table[k]["strength"].update(low=lo, high=hi, interval="profile")
+        out["ext"] = ext
+    out["decision"] = verdict
+    return out
+
+
+def _public(it: dict) -> dict:
+    return {k: v for k, v in it.items() if k not in ("base", "sigma", "problem", "ext")}
+
+
+def run_discrepancy(model, measured: CurveSet, config: dict | None = None, seed: int = 0) -> dict:
+    """The verdict (JSON-serialisable); see the package docstring for its keys."""
+    cfg = resolve_config(config)
+    layout = Layout.from_measured(measured, cfg["layout"])
+    rows = layout.vectors(measured)
+    if not np.all(np.isfinite(rows)):
+        bad = np.flatnonzero(~np.all(np.isfinite(rows), axis=0))[0]
+        raise ValueError(f"observation {layout.labels()[bad]} is not finite in the measured data")
+    y = rows.mean(axis=0)
+    n_rep = rows.shape[0]
+    sigma_meas = measurement_covariance(rows, layout, cfg["noise"])
+    ss = np.random.SeedSequence(seed)
+    rng_fit, rng_boot = (np.random.default_rng(s) for s in ss.spawn(2))
+    theta_ref = 0.5 * (np.asarray(model.theta_low, float) + np.asarray(model.theta_high, float))
+    added, warm, iters = [], None, []
+    first = final = None
+    for _ in range(cfg["decision"]["max_additions"] + 1):
+        theta_now = theta_ref if warm is None else warm[: len(theta_ref)]
+        sm = model.model_covariance(theta_now, layout)
+        it = _iteration(model, layout, y, sigma_meas, sm, n_rep, added, warm, cfg, rng_fit, rng_boot)
+        if sm is not None and warm is None:  # Sigma_model at the fitted theta, then once more
+            sm = model.model_covariance(it["base"].x[: len(theta_ref)], layout)
+            it = _iteration(
+                model, layout, y, sigma_meas, sm, n_rep, added, it["base"].x, cfg, rng_fit, rng_boot
+            )
+        iters.append(it)
+        first = first or it
+        final = it
+        if it["decision"]["decision"] != "named":
+            break
+        added.append(it["decision"]["effect"])
+        warm = it["ext"].x
+    last = iters[-1]
+    m_after = last["base"].m
+    if last["decision"]["decision"] == "named":  # stopped by the cap: the last extended fit is the model
+        m_after = last["ext"].m
+    sigma0 = first["sigma"]
+    before = heldout_gap(y, first["base"].m, sigma0, layout)
+    after = heldout_gap(y, m_after, sigma0, layout)
+    decision = "named" if added else last["decision"]["decision"]
+    strength = None
+    if added:
+        s = dict(iters[0]["candidates"][added[0]]["strength"])
+        strength = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"]}
+    sd = np.sqrt(np.diag(sigma0))
+    verdict = {
+        "decision": decision,
+        "effect": added[0] if added else None,
+        "effects": added,
+        "alternatives": last["decision"]["alternatives"],
+        "reason": last["decision"]["reason"],
+        "remainder": last["decision"]["decision"] if added else None,
+        "strength": strength,
+        "gap_before": before,
+        "gap_after": after,
+        "gap_closure": closure(before, after),
+        "candidates": first["candidates"],
+        "discrepancy_map": first["discrepancy_map"],
+        "iterations": [_public(i) for i in iters],
+        "layout": layout.labels(),
+        "vectors": {
+            "y": y.tolist(),
+            "sd": sd.tolist(),
+            "m_before": first["base"].m.tolist(),
+            "m_after": np.asarray(m_after).tolist(),
+        },
+        "theta_before": first["theta"],
+        "theta_after": final["theta"]
+        if not (final["decision"]["decision"] == "named")
+        else dict(zip(list(model.theta_names) + added, map(float, final["ext"].x), strict=True)),
+        "seeds": {
+            "seed": int(seed),
+            "fit": "SeedSequence(seed).spawn(2)[0]",
+            "bootstrap": "SeedSequence(seed).spawn(2)[1]",
+        },
+        "config": cfg,
+        "config_hash": config_hash(cfg),
+    }
+    return json.loads(json.dumps(verdict, default=_json_default))
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(f"not JSON-serialisable: {type(o)}")
