@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import cholesky
 
-from calibration.discrepancy.fit import FitResult, Problem, model_jacobian, perp, projector_basis
+from calibration.discrepancy.fit import FitResult, Problem, model_jacobian, projector_basis
 from calibration.discrepancy.noise import Whitener, measurement_covariance, total_covariance
 
 BOOTSTRAP_DEFAULTS = {"B": 200, "refit_steps": 3}
@@ -87,6 +87,7 @@ def bootstrap_null(
     )
     Jraw = model_jacobian(pk, lay, base.u)
     raws = [f.raw for f in fps]
+    npar = Jraw.shape[1]
     testable = np.array([f.testable for f in fps], bool)
     chi2 = np.empty(B)
     seg = np.empty((B, len(order)))
@@ -101,7 +102,8 @@ def bootstrap_null(
         sm = measurement_covariance(rows, lay, noise_cfg)
         sig = total_covariance(sm, sigma_model, y, lay, noise_cfg)
         W = Whitener(sig, train)
-        J = W(Jraw)
+        stacked = W(np.column_stack([Jraw] + raws)) if raws else W(Jraw)
+        J, G = stacked[:, :npar], stacked[:, npar:]
         u, m = base.u.copy(), base.m
         for _ in range(refit_steps):
             z = W(y - m)
@@ -111,12 +113,11 @@ def bootstrap_null(
         z = W(y - m)
         chi2[b] = z @ z
         seg[b] = segment_stats(z, segs, order)
-        if fps:
+        if raws:
             Q = projector_basis(J)
-            for k, raw in enumerate(raws):
-                F = perp(Q, W(raw))
-                nf = np.linalg.norm(F)
-                sc[b, k] = float(F @ z) / nf if nf > 0 else 0.0
+            F = G - Q @ (Q.T @ G)
+            nf = np.linalg.norm(F, axis=0)
+            sc[b] = np.where(nf > 0, (F.T @ z) / np.where(nf > 0, nf, 1.0), 0.0)
     tsc = sc[:, testable] if testable.any() else np.zeros((B, 1))
     max_score = tsc.max(axis=1)
     max_lr = (np.maximum(tsc, 0.0) ** 2).max(axis=1)

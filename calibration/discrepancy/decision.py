@@ -9,7 +9,11 @@ Naming, with ``k*`` the testable candidate of largest ``LR``:
 (b) ``phi_k*`` strictly inside ``(0, upper)`` and its profile-likelihood interval excludes 0
     (``LR_k* >`` 2.706, the 95 % point of the boundary mixture 1/2 chi2_0 + 1/2 chi2_1);
 (c) held-out improvement: one-sided p < ``heldout_alpha`` and the held-out whitened SSE drops;
-(d) margin ``LR_k* - LR_2nd >= margin`` (default 6) over every other fitted candidate.
+(d) margin >= ``margin`` (default 6) over the runner-up (the fitted candidate of next largest
+    LR), measured in the encompassing model: ``chi2(runner-up) - chi2(k*, runner-up)``, the
+    evidence for k* given the runner-up.  (The plain difference ``LR_k* - LR_2nd`` of §4.6 grows
+    with the signal for confusable pairs, ~ 2 t sqrt(2 (1 - c)) noise, so it is not a test at a
+    fixed level; both are reported.)
 
 Outcomes: an untestable candidate (fitted anyway) with ``LR >= LR_k*`` that passes (a) ->
 ``untestable``; (a)-(c) pass, (d) fails -> ``ambiguous`` {k*, 2nd}; (a)-(d) -> ``named``; (a)
@@ -60,7 +64,7 @@ def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_
     }
     others = [f for f in fitted if f is not best]
     second = max(others, key=lambda f: f["LR"]) if others else None
-    checks["d_margin"] = bool(second is None or best["LR"] - second["LR"] >= margin)
+    checks["d_margin"] = bool(second is None or best.get("margin_lr", best["LR"] - second["LR"]) >= margin)
     if not checks["a_lr_exceeds_null"]:
         return {
             "decision": "unexplained",
@@ -85,6 +89,7 @@ def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_
             "effect": None,
             "alternatives": [best["name"], second["name"]],
             "checks": checks,
-            "reason": f"LR margin {best['LR'] - second['LR']:.3g} < {margin} over {second['name']}",
+            "reason": f"LR margin {best.get('margin_lr', best['LR'] - second['LR']):.3g} < {margin} "
+            f"over {second['name']}",
         }
     return {"decision": "named", "effect": best["name"], "alternatives": [], "checks": checks, "reason": ""}

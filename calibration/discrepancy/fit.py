@@ -125,8 +125,8 @@ def extended_fit(
 ) -> FitResult:
     """Fit (theta, free effects, phi_k) warm-started from ``base`` at phi_k = 0, the probe and
     ``score_step`` (a linearised estimate); asserts ``chi2_0 - chi2_k >= -lr_tol (1 + chi2_0)``."""
-    ub = problem.packing.to_u(base.x)
-    steps = {0.0, candidate.probe / candidate.upper, 0.5}
+    ub = problem.packing.to_u(np.append(base.x, 0.0))[:-1]
+    steps = {0.0, candidate.probe / candidate.upper}
     if score_step is not None and np.isfinite(score_step):
         steps.add(float(np.clip(score_step / candidate.upper, 0.0, 1.0)))
     starts = [np.append(ub, s) for s in sorted(steps)]
@@ -138,6 +138,15 @@ def extended_fit(
             "the warm start at phi = 0 should make that impossible"
         )
     return res
+
+
+def joint_fit(problem: Problem, fit_a: FitResult, fit_b: FitResult, max_nfev: int = 200) -> FitResult:
+    """Fit with the last two effects (a, b) of the packing both free, warm-started from the fit
+    with a alone (b = 0) and the fit with b alone (a = 0); chi2 <= both by construction."""
+    pk = problem.packing
+    xa = np.append(fit_a.x, 0.0)
+    xb = np.insert(fit_b.x, len(fit_b.x) - 1, 0.0)
+    return _fit(problem, [pk.to_u(xa), pk.to_u(xb)], max_nfev)
 
 
 def profile_chi2(

@@ -6,8 +6,8 @@
   observables first divided by the squared mean) are fitted by a straight line in the position
   along the segment (bias-corrected for the log of a chi-square), so a handful of replicates
   still gives stable variances;
-* correlations: Ledoit-Wolf shrinkage (``sklearn.covariance.ledoit_wolf_shrinkage``, as
-  ``LedoitWolf``) of the standardised
+* correlations: Ledoit-Wolf shrinkage towards a scaled identity (the
+  ``sklearn.covariance.ledoit_wolf_shrinkage`` formula, inlined for speed) of the standardised
   replicate deviations with >= ``noise.min_replicates_corr`` replicates (default 4), else none
   (diagonal);
 * one replicate: no estimate; ``noise.fallback_sd`` ``{observable: SD of one replicate}`` must
@@ -27,7 +27,6 @@ import math
 import numpy as np
 from scipy.linalg import cholesky, solve_triangular
 from scipy.special import digamma
-from sklearn.covariance import ledoit_wolf_shrinkage
 
 from calibration.discrepancy.observations import NOISE_KIND, Layout
 
@@ -58,6 +57,17 @@ def check_noise_config(config: dict | None) -> dict:
         if not (isinstance(v, int | float) and v > 0):
             raise ValueError(f"noise.floor[{k!r}] = {v!r}: must be > 0")
     return cfg
+
+
+def _lw_shrinkage(x: np.ndarray) -> float:
+    """Ledoit-Wolf (2004) shrinkage intensity of centred samples ``x (n, p)`` (as sklearn)."""
+    n, p = x.shape
+    emp = x.T @ x / n
+    mu = np.trace(emp) / p
+    delta = np.sum((emp - mu * np.eye(p)) ** 2) / p
+    x2 = x**2
+    beta = min(np.sum((x2.T @ x2) / n - emp**2) / (p * n), delta)
+    return float(beta / delta) if delta > 0 else 1.0
 
 
 def _log_var_bias(dof: int) -> float:
@@ -96,8 +106,8 @@ def measurement_covariance(rows: np.ndarray, layout: Layout, config: dict | None
             ls = np.log(np.maximum(s2[idx], 1e-300)) - _log_var_bias(dof)
             t = np.linspace(0.0, 1.0, len(idx))
             if len(idx) >= 3:
-                a, b = np.polyfit(t, ls, 1)
-                fitted = a * t + b
+                tc = t - t.mean()
+                fitted = ls.mean() + tc * (tc @ (ls - ls.mean())) / (tc @ tc)
             else:
                 fitted = np.full(len(idx), ls.mean())
             var_row[idx] = np.exp(fitted) * scale[idx] ** 2
@@ -107,7 +117,7 @@ def measurement_covariance(rows: np.ndarray, layout: Layout, config: dict | None
             std = (rows[:, e] - mean[e]) / np.sqrt(var_row[e])
             std = std - std.mean(axis=0)
             emp = std.T @ std / n_rep
-            lam = float(ledoit_wolf_shrinkage(std, assume_centered=True))
+            lam = _lw_shrinkage(std)
             c = (1.0 - lam) * emp + lam * np.trace(emp) / len(e) * np.eye(len(e))
             d = np.sqrt(np.diag(c))
             corr[np.ix_(e, e)] = c / np.outer(d, d)

@@ -68,11 +68,11 @@ NOISE_KIND = {
 }
 
 LAYOUT_DEFAULTS = {
-    "points_per_segment": 12,
+    "points_per_segment": 16,
     "loading_segments": {"S1": [0.0, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 1.0]},
     "unloading_range": [0.0, 1.0],
     "ratio_range": [0.1, 1.0],
-    "block_size": 3,
+    "block_size": 2,
     "heldout_fraction": 0.2,
     "heldout_level": "highest",  # "highest" | "none" | level index (int)
     "level_tolerance": LEVEL_TOLERANCE,

@@ -15,9 +15,9 @@ Effects (``phi``, 0 = off):
   the powder sees the mean pressure ``P (1 - T) / (-ln T)``; S6 shows T (separating observable);
 * ``rolling_resistance`` mu_r [1]: ``C *= 1 - mu_r exp(-P / 3 MPa)`` (S1 only);
 * ``adhesion`` P_a [Pa]: loading pressure ``P^2 / (P + P_a)`` (S1 resistance), less recovery at the
-  unloading tail ``+5 P_a / E exp(-P / 0.05 P_p)``, strength intercept ``+0.1 P_a``;
-* ``plasticity`` phi_p [1]: extra S3 densification ``+0.02 phi_p (P / 200 MPa)^2`` and a curved
-  unloading ``(1 + phi_p 4 s (1 - s))``, ``s = P / P_p``;
+  unloading tail ``+20 P_a / E exp(-P / 0.1 P_p)``, strength intercept ``+0.5 P_a``;
+* ``plasticity`` phi_p [1]: elastic-plastic, curved unloading: recovery times
+  ``(1 + phi_p 4 s (1 - s))``, ``s = P / P_p`` (S4 only);
 * ``bond_strength_scatter`` cv_b [1] (Weibull-like): mean ``*(1 - cv_b^2)``, tablet CV
   ``sqrt(tablet_cv^2 + cv_b^2)`` (variance kind: zero slope at 0);
 * ``rate`` phi_r [1 per ln speed], ``L = ln(v / v_ref)``: ``P_k, s0 *= 1 + phi_r L`` and less S3
@@ -135,7 +135,7 @@ class ToyCompaction:
         else:
             pm = pe
         c = c * (1.0 - phi.get("rolling_resistance", 0.0) * np.exp(-p / P_ROLL))
-        c = c + 0.02 * (phi.get("plasticity", 0.0) - rate * lg) * (pm / P_REF) ** 2
+        c = c - 0.02 * rate * lg * (pm / P_REF) ** 2
         c = c + (1.0 - c) * phi.get("solid_compressibility", 0.0) * pm
         return c, c + phi.get("machine_compliance", 0.0) * p, t
 
@@ -145,7 +145,7 @@ class ToyCompaction:
         s = np.clip(np.asarray(p, float) / peak, 0.0, 1.0)
         lg = self._speed_log(speed)
         eps = (1.0 - c_peak) * (peak - p) / e * (1.0 + phi.get("plasticity", 0.0) * 4.0 * s * (1.0 - s))
-        eps = eps - 5.0 * phi.get("adhesion", 0.0) / e * np.exp(-s / 0.05)
+        eps = eps - 20.0 * phi.get("adhesion", 0.0) / e * np.exp(-s / 0.1)
         eps = eps + 0.02 * phi.get("rate", 0.0) * lg * np.sqrt(1.0 - s)
         eps = eps + phi.get("solid_compressibility", 0.0) * (1.0 - c_peak) * (peak - p)
         return eps
@@ -165,7 +165,7 @@ class ToyCompaction:
         e = 1.0 - D0 / (1.0 - cf)
         cvb = phi.get("bond_strength_scatter", 0.0)
         s = theta[2] * (1.0 + phi.get("rate", 0.0) * self._speed_log(speed)) * np.exp(-K_B * e)
-        s = s * (1.0 - cvb**2) + 0.1 * phi.get("adhesion", 0.0)
+        s = s * (1.0 - cvb**2) + 0.5 * phi.get("adhesion", 0.0)
         return s, s * math.sqrt(self.tablet_cv**2 + cvb**2)
 
     # ------------------------------------------------------------------ protocol
@@ -227,8 +227,8 @@ def synthesize(
     unloading: bool = True,
     strength: bool = True,
     speed: float = 0.1,
-    n_load: int = 150,
-    n_unload: int = 80,
+    n_load: int = 2000,
+    n_unload: int = 1000,
 ) -> CurveSet:
     """Synthetic measured curves from the toy with hidden effects ``phi`` (library or
     :data:`OUT_OF_LIBRARY` names) and replicate noise scaled by ``noise`` (1 = realistic: C to

@@ -17,10 +17,11 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
+from threadpoolctl import threadpool_limits
 
 from calibration.discrepancy.bootstrap import BOOTSTRAP_DEFAULTS, Null, bootstrap_null, segment_stats
 from calibration.discrepancy.decision import detect, name_effect
-from calibration.discrepancy.fit import FIT_DEFAULTS, Problem, extended_fit, fit, profile_chi2
+from calibration.discrepancy.fit import FIT_DEFAULTS, Problem, extended_fit, fit, joint_fit, profile_chi2
 from calibration.discrepancy.gap import closure, heldout_gap, heldout_improvement
 from calibration.discrepancy.model import Packing
 from calibration.discrepancy.noise import (
@@ -95,6 +96,12 @@ def resolve_config(config: dict | None) -> dict:
                     f"{sec}.{key} = {v!r}: must be {'an integer' if typ is int else 'a number'} "
                     f"in [{lo}, {hi}]"
                 )
+    need = math.ceil(2.0 / cfg["decision"]["alpha"])
+    if cfg["bootstrap"]["B"] < need:
+        raise ValueError(
+            f"bootstrap.B = {cfg['bootstrap']['B']}: must be >= 2 / decision.alpha = {need}, else the "
+            "smallest bootstrap p-value 1 / (B + 1) cannot reach alpha / 2 and D0 never fires"
+        )
     return cfg
 
 
@@ -276,6 +283,23 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             }
         )
         exts[f.name] = (pr, ext)
+    test = sorted((f for f in fitted if f["testable"]), key=lambda f: -f["LR"])
+    if test and len(fitted) > 1:  # margin in the encompassing model {k*, runner-up}
+        best = test[0]
+        second = max((f for f in fitted if f is not best), key=lambda f: f["LR"])
+        pk2 = Packing(model, tuple(added) + (best["name"], second["name"]))
+        both = joint_fit(
+            Problem(pk2, layout, y, W), exts[best["name"]][1], exts[second["name"]][1], cfg["fit"]["max_nfev"]
+        )
+        chi_b, chi_s = exts[best["name"]][1].chi2, exts[second["name"]][1].chi2
+        best["margin_lr"] = max(chi_s - both.chi2, 0.0)
+        best["runner_up"] = second["name"]
+        table[best["name"]]["margin"] = {
+            "runner_up": second["name"],
+            "lr_given_runner_up": best["margin_lr"],
+            "runner_up_lr_given_this": max(chi_b - both.chi2, 0.0),
+            "lr_difference": best["LR"] - second["LR"],
+        }
     verdict = name_effect(fitted, out["thresholds"]["max_lr"], dcfg["margin"], dcfg["heldout_alpha"])
     if verdict["decision"] == "named":
         k = verdict["effect"]
@@ -292,7 +316,13 @@ def _public(it: dict) -> dict:
 
 
 def run_discrepancy(model, measured: CurveSet, config: dict | None = None, seed: int = 0) -> dict:
-    """The verdict (JSON-serialisable); see the package docstring for its keys."""
+    """The verdict (JSON-serialisable); see the package docstring for its keys.  BLAS runs on
+    one thread (the matrices are small; threads only add overhead)."""
+    with threadpool_limits(limits=1):
+        return _run(model, measured, config, seed)
+
+
+def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
     cfg = resolve_config(config)
     layout = Layout.from_measured(measured, cfg["layout"])
     rows = layout.vectors(measured)
