@@ -1,7 +1,9 @@
 """Decision rules: detection D0 (§4.4) and naming (§4.6).
 
-D0: "discrepancy detected" when ``min(p(chi2_0), p(max_s chi2_s)) < alpha / 2`` (the two
-bootstrap p-values Bonferroni-combined, so D0 has family-wise level alpha).
+D0: "discrepancy detected" when ``min(p(chi2_0), p(max_s chi2_s), p(max_k t_k)) < alpha / 3``
+(bootstrap p-values, Bonferroni-combined, so D0 has family-wise level alpha).  The max-score
+term (testable candidates only) is an addition to §4.4: it is the targeted test the MDE of
+§4.4 refers to; the two omnibus terms alone miss effects near their MDE.
 
 Naming, with ``k*`` the testable candidate of largest ``LR``:
 
@@ -25,8 +27,8 @@ from __future__ import annotations
 BOUNDARY_CHI2_95 = 2.705543  # 95 % point of 1/2 chi2_0 + 1/2 chi2_1
 
 
-def detect(p_chi2: float, p_maxseg: float, alpha: float) -> bool:
-    return min(p_chi2, p_maxseg) < alpha / 2.0
+def detect(p_chi2: float, p_maxseg: float, p_maxscore: float, alpha: float) -> bool:
+    return min(p_chi2, p_maxseg, p_maxscore) < alpha / 3.0
 
 
 def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_alpha: float) -> dict:

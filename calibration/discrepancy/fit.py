@@ -2,9 +2,9 @@
 
 ``z(x) = L^-1 (y - m(x))[train]`` with ``x`` = theta plus any free effect strengths (see
 :class:`~calibration.discrepancy.model.Packing`), fitted in unit-box coordinates by
-``scipy.optimize.least_squares`` within bounds, multi-start (the centre of the box, the warm
-start if given, and ``n_starts - 1`` seeded uniform starts).  The whitened Jacobian
-``J = -dz/du`` (central differences, one-sided at the bounds) gives the projector
+``scipy.optimize.least_squares`` within bounds, multi-start (the centre of the box and
+``n_starts - 1`` seeded uniform starts; a warm start from the previous iteration alone).  The
+whitened Jacobian ``J = -dz/du`` (central differences, one-sided at the bounds) gives the projector
 ``P_perp = I - Q Q^T`` (``Q`` an orthonormal basis of span(J)).
 """
 
@@ -105,11 +105,13 @@ def fit(
     warm: np.ndarray | None = None,
     max_nfev: int = 200,
 ) -> FitResult:
-    """Multi-start fit; ``warm`` (SI parameters) is always one of the starts."""
+    """Multi-start fit; ``warm`` (SI parameters, e.g. the previous iteration's extended fit) is
+    then the only start."""
     n = len(problem.packing.low)
     starts = [np.full(n, 0.5)]
     if warm is not None:
-        starts.insert(0, problem.packing.to_u(warm))
+        starts = [problem.packing.to_u(warm)]
+        n_starts = 1
     starts += [rng.random(n) for _ in range(max(n_starts - len(starts), 0))]
     return _fit(problem, starts, max_nfev)
 

@@ -111,6 +111,8 @@ def measurement_covariance(rows: np.ndarray, layout: Layout, config: dict | None
             else:
                 fitted = np.full(len(idx), ls.mean())
             var_row[idx] = np.exp(fitted) * scale[idx] ** 2
+        floor = np.array([cfg["floor"][str(o)] for o in layout.observable]) * scale
+        var_row = np.maximum(var_row, floor**2)
         corr = np.eye(m)
         if n_rep >= cfg["min_replicates_corr"]:
             e = np.flatnonzero(est)
@@ -120,7 +122,8 @@ def measurement_covariance(rows: np.ndarray, layout: Layout, config: dict | None
             lam = _lw_shrinkage(std)
             c = (1.0 - lam) * emp + lam * np.trace(emp) / len(e) * np.eye(len(e))
             d = np.sqrt(np.diag(c))
-            corr[np.ix_(e, e)] = c / np.outer(d, d)
+            if np.all(d > 0):  # else (no scatter at all) keep the identity
+                corr[np.ix_(e, e)] = c / np.outer(d, d)
     sd = np.sqrt(var_row)
     sigma = corr * np.outer(sd, sd) / n_rep
     sigma[fixed, :] = 0.0

@@ -229,13 +229,15 @@ def synthesize(
     speed: float = 0.1,
     n_load: int = 2000,
     n_unload: int = 1000,
+    toy_class=None,
 ) -> CurveSet:
     """Synthetic measured curves from the toy with hidden effects ``phi`` (library or
     :data:`OUT_OF_LIBRARY` names) and replicate noise scaled by ``noise`` (1 = realistic: C to
-    0.5 %, lower force 0.5 % of reading + 0.1 % of full scale, tablet CV 7 %)."""
+    0.5 %, lower force 0.5 % of reading + 0.1 % of full scale, tablet CV 7 %).  ``toy_class``: a
+    :class:`ToyCompaction` subclass with extra effects (default the toy itself)."""
     phi = dict(phi or {})
     rng = np.random.default_rng(seed)
-    toy = ToyCompaction(tablet_cv=NOISE["tablet_cv"] * noise)
+    toy = (toy_class or ToyCompaction)(tablet_cv=NOISE["tablet_cv"] * noise)
     nz = {k: v * noise for k, v in NOISE.items()}
     p_load = np.linspace(0.0, peak, n_load)
     p_unl = np.linspace(peak, 0.0, n_unload)

@@ -96,11 +96,11 @@ def resolve_config(config: dict | None) -> dict:
                     f"{sec}.{key} = {v!r}: must be {'an integer' if typ is int else 'a number'} "
                     f"in [{lo}, {hi}]"
                 )
-    need = math.ceil(2.0 / cfg["decision"]["alpha"])
+    need = math.ceil(3.0 / cfg["decision"]["alpha"])
     if cfg["bootstrap"]["B"] < need:
         raise ValueError(
-            f"bootstrap.B = {cfg['bootstrap']['B']}: must be >= 2 / decision.alpha = {need}, else the "
-            "smallest bootstrap p-value 1 / (B + 1) cannot reach alpha / 2 and D0 never fires"
+            f"bootstrap.B = {cfg['bootstrap']['B']}: must be >= 3 / decision.alpha = {need}, else the "
+            "smallest bootstrap p-value 1 / (B + 1) cannot reach alpha / 3 and D0 never fires"
         )
     return cfg
 
@@ -129,8 +129,9 @@ def _profile_interval(problem: Problem, ext, cand, level: float = 3.841) -> tupl
     def g(v):
         return profile_chi2(problem, v, cand, ext) - ext.chi2 - level
 
-    lo = 0.0 if g(0.0) <= 0 else brentq(g, 0.0, phi, xtol=1e-4 * cand.upper)
-    hi = cand.upper if g(cand.upper) <= 0 else brentq(g, phi, cand.upper, xtol=1e-4 * cand.upper)
+    tol = 1e-3 * max(phi, 1e-6 * cand.upper)
+    lo = 0.0 if g(0.0) <= 0 else brentq(g, 0.0, phi, xtol=tol, maxiter=30)
+    hi = cand.upper if g(cand.upper) <= 0 else brentq(g, phi, cand.upper, xtol=tol, maxiter=30)
     return lo, hi
 
 
@@ -174,7 +175,9 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "lag1_autocorr": _f(lag1),
             "p": Null.pvalue(null.seg[:, j], float(seg_obs[j])),
         }
-    detected = detect(p_chi2, p_seg, dcfg["alpha"])
+    tmax = max((f.score for f in fps if f.testable), default=-np.inf)
+    p_score = Null.pvalue(null.max_score, tmax) if np.isfinite(tmax) else 1.0
+    detected = detect(p_chi2, p_seg, p_score, dcfg["alpha"])
     by = {c.name: c for c in model.candidates}
     conf = confusability(fps)
     table = {}
@@ -204,6 +207,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         "n_train": int(len(train)),
         "p_chi2": p_chi2,
         "p_max_segment": p_seg,
+        "p_max_score": p_score,
         "detected": bool(detected),
         "discrepancy_map": dmap,
         "candidates": table,

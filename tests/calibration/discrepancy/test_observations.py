@@ -1,0 +1,131 @@
+"""punch_curves.csv reader / writer and the frozen layout."""
+
+import numpy as np
+import pytest
+
+from calibration.discrepancy.observations import (
+    Layout,
+    read_curveset,
+    read_punch_curves,
+    write_curveset,
+)
+from calibration.discrepancy.toy_model import synthesize
+from calibration.measured import MeasuredDataError
+
+
+@pytest.fixture(scope="module")
+def cs():
+    return synthesize({}, seed=3, n_rep=3, n_load=60, n_unload=40)
+
+
+def test_round_trip(tmp_path, cs):
+    write_curveset(tmp_path, cs, "synthetic, seed 3")
+    back = read_curveset(tmp_path, punch_speed=cs.punch_speed)
+    assert back.n_replicates == cs.n_replicates
+    for (u0, l0, c0), (u1, l1, c1) in zip(cs.loading, back.loading, strict=True):
+        np.testing.assert_allclose(u1, u0, rtol=1e-8)
+        np.testing.assert_allclose(l1, l0, rtol=1e-8, atol=1e-3)
+        np.testing.assert_allclose(c1, c0, atol=1e-8)
+    for (u0, c0), (u1, c1) in zip(cs.unloading, back.unloading, strict=True):
+        np.testing.assert_allclose(u1, u0, rtol=1e-8)
+        np.testing.assert_allclose(c1, c0, atol=1e-8)
+    lay = Layout.from_measured(cs)
+    np.testing.assert_allclose(lay.mean_vector(back), lay.mean_vector(cs), rtol=1e-5, atol=1e-6)
+    assert (tmp_path / "punch_curves.csv").read_text().startswith("# synthetic, seed 3\nphase,replicate,")
+
+
+GOOD = """# test
+phase,replicate,upper_pressure [MPa],lower_pressure [MPa],volume_reduction [1]
+loading,1,0,0,0
+loading,1,10,9,0.2
+loading,1,20,18,0.3
+unloading,1,20,0,0.3
+unloading,1,0,0,0.28
+"""
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "punch_curves.csv"
+    p.write_text(text)
+    return p
+
+
+def test_reads_good_file(tmp_path):
+    loading, unloading = read_punch_curves(_write(tmp_path, GOOD))
+    assert len(loading) == 1 and len(unloading) == 1
+    np.testing.assert_allclose(loading[0][0], [0, 10e6, 20e6])
+    np.testing.assert_allclose(loading[0][1], [0, 9e6, 18e6])
+    np.testing.assert_allclose(unloading[0][1], [0.3, 0.28])
+
+
+@pytest.mark.parametrize(
+    "old,new,row,column",
+    [
+        ("loading,1,10,9,0.2", "loadin,1,10,9,0.2", 4, "phase"),
+        ("loading,1,10,9,0.2", "loading,1,ten,9,0.2", 4, "upper_pressure [MPa]"),
+        ("loading,1,20,18,0.3", "loading,1,5,18,0.3", 5, "upper_pressure [MPa]"),
+        ("loading,1,20,18,0.3", "loading,1,20,18,1.3", 5, "volume_reduction [1]"),
+        ("unloading,1,0,0,0.28", "unloading,1,30,0,0.28", 7, "upper_pressure [MPa]"),
+        ("upper_pressure [MPa]", "upper_pressure [mm]", 2, "upper_pressure [mm]"),
+    ],
+)
+def test_broken_files_name_file_row_column(tmp_path, old, new, row, column):
+    p = _write(tmp_path, GOOD.replace(old, new))
+    with pytest.raises(MeasuredDataError) as e:
+        read_punch_curves(p)
+    assert e.value.row == row and e.value.column == column
+    assert str(p) in str(e.value) and f"row {row}" in str(e.value) and column in str(e.value)
+
+
+def test_missing_column_named(tmp_path):
+    p = _write(tmp_path, GOOD.replace("volume_reduction [1]", "vr [1]"))
+    with pytest.raises(MeasuredDataError, match="missing column 'volume_reduction"):
+        read_punch_curves(p)
+
+
+def test_layout_blocks_contiguous_and_heldout_never_single(cs):
+    lay = Layout.from_measured(cs)
+    assert lay.n_obs == lay.vectors(cs).shape[1]
+    for s in ("S1", "S2", "S3", "S4", "S6"):
+        idx = np.flatnonzero(lay.segment == s)
+        assert np.all(np.diff(idx) == 1)
+        blocks = lay.block[idx]
+        assert np.all(np.diff(blocks) >= 0)  # contiguous: block ids never go back
+        held = lay.heldout[idx] == "block"
+        assert held.any()
+        for b in np.unique(blocks[held]):
+            sel = blocks == b
+            assert sel.sum() >= 2 and np.all(held[sel])  # whole blocks, never single points
+        assert np.all(np.diff(lay.x[idx]) > 0)
+    cond = lay.heldout == "condition"
+    assert set(lay.condition[cond]) == {f"level{len(lay.level_pressure) - 1}"}
+    assert set(lay.segment[cond]) == {"S5", "S5v"}
+    labels = lay.labels()[0]
+    assert set(labels) == {"observable", "segment", "block", "condition", "x", "heldout"}
+
+
+def test_layout_frozen_from_measured_pmax(cs):
+    lay = Layout.from_measured(cs, {"loading_segments": {"S1": [0, 0.2], "S2": [0.2, 0.5], "S3": [0.5, 1]}})
+    s1 = lay.x[lay.segment == "S1"]
+    assert s1.max() < 0.2 * lay.peak_pressure and s1.min() > 0
+
+
+def test_missing_observables_are_absent():
+    cs = synthesize({}, seed=1, n_rep=3, lower=False, unloading=False, n_load=60, n_unload=40)
+    lay = Layout.from_measured(cs)
+    assert "S6" not in lay.features and "S4" not in lay.features
+    assert lay.vectors(cs).shape == (3, lay.n_obs)
+
+
+@pytest.mark.parametrize(
+    "cfg,match",
+    [
+        ({"block_size": 1}, "layout.block_size"),
+        ({"points_per_segment": 2}, "layout.points_per_segment"),
+        ({"heldout_fraction": 0.9}, "layout.heldout_fraction"),
+        ({"nonsense": 1}, "unknown layout config key"),
+    ],
+)
+def test_bad_layout_config_names_key(cs, cfg, match):
+    with pytest.raises(ValueError, match=match):
+        Layout.from_measured(cs, cfg)
