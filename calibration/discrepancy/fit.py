@@ -151,15 +151,22 @@ def joint_fit(problem: Problem, fit_a: FitResult, fit_b: FitResult, max_nfev: in
     return _fit(problem, [pk.to_u(xa), pk.to_u(xb)], max_nfev)
 
 
-def profile_chi2(
-    problem: Problem, fixed_value: float, candidate, warm: FitResult, max_nfev: int = 200
-) -> float:
-    """chi2 minimised over the other parameters with the last one (phi_k) held at ``fixed_value``."""
+def profile_chi2(problem: Problem, fixed_value: float, candidate, warm: FitResult, steps: int = 4) -> float:
+    """chi2 minimised over the other parameters with the last one (phi_k) held at ``fixed_value``:
+    ``steps`` Gauss-Newton steps with the Jacobian frozen at ``warm`` (the extended fit), within
+    the bounds; the smallest chi2 met is returned (an upper bound of the profile)."""
     pk = problem.packing
-    sub = Packing(pk.model, pk.free[:-1], {**pk.fixed, candidate.name: float(fixed_value)})
-    sp = Problem(sub, problem.layout, problem.y, problem.white)
-    res = _fit(sp, [sub.to_u(warm.x[:-1])], max_nfev)
-    return res.chi2
+    x = np.array(warm.x, float)
+    x[-1] = fixed_value
+    u = pk.to_u(x)
+    J = warm.J[:, :-1]
+    z = problem.residual_u(u)
+    best = float(z @ z)
+    for _ in range(steps):
+        u[:-1] = np.clip(u[:-1] + np.linalg.lstsq(J, z, rcond=None)[0], 0.0, 1.0)
+        z = problem.residual_u(u)
+        best = min(best, float(z @ z))
+    return best
 
 
 def projector_basis(J: np.ndarray, rtol: float = 1e-10) -> np.ndarray:

@@ -3,9 +3,9 @@
 ``Sigma_meas`` (covariance of the replicate *mean*, SI units of each observable squared):
 
 * variances: per segment, the log sample variances of the replicate rows (``relative``
-  observables first divided by the squared mean) are fitted by a straight line in the position
-  along the segment (bias-corrected for the log of a chi-square), so a handful of replicates
-  still gives stable variances;
+  observables first divided by the squared mean) are fitted by a quadratic (a line below 8
+  entries) in the position along the segment (bias-corrected for the log of a chi-square), so
+  a handful of replicates still gives stable variances;
 * correlations: Ledoit-Wolf shrinkage towards a scaled identity (the
   ``sklearn.covariance.ledoit_wolf_shrinkage`` formula, inlined for speed) of the standardised
   replicate deviations with >= ``noise.min_replicates_corr`` replicates (default 4), else none
@@ -106,8 +106,9 @@ def measurement_covariance(rows: np.ndarray, layout: Layout, config: dict | None
             ls = np.log(np.maximum(s2[idx], 1e-300)) - _log_var_bias(dof)
             t = np.linspace(0.0, 1.0, len(idx))
             if len(idx) >= 3:
-                tc = t - t.mean()
-                fitted = ls.mean() + tc * (tc @ (ls - ls.mean())) / (tc @ tc)
+                deg = 2 if len(idx) >= 8 else 1
+                V = np.vander(t - 0.5, deg + 1)
+                fitted = V @ np.linalg.lstsq(V, ls, rcond=None)[0]
             else:
                 fitted = np.full(len(idx), ls.mean())
             var_row[idx] = np.exp(fitted) * scale[idx] ** 2

@@ -123,7 +123,8 @@ def _delta_aicc(lr: float, n: int, p: int) -> float | None:
 
 
 def _profile_interval(problem: Problem, ext, cand, level: float = 3.841) -> tuple[float, float]:
-    """95 % profile-likelihood interval of phi_k (last parameter of ``ext``)."""
+    """95 % profile-likelihood interval of phi_k (last parameter of ``ext``), profile by frozen-
+    Jacobian Gauss-Newton refits (:func:`~calibration.discrepancy.fit.profile_chi2`)."""
     phi = float(ext.x[-1])
 
     def g(v):

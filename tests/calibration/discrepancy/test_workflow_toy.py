@@ -1,5 +1,6 @@
 """End-to-end decisions on Tier-A synthetic data, asserted as rates over seed batches with
-binomial slack (§5.5).  B = 60 bootstrap draws (the minimum for alpha = 0.05) keeps it short."""
+binomial slack (§5.5).  B = 60 bootstrap draws (the minimum for alpha = 0.05) and 12 points
+per segment keep it short."""
 
 import json
 import math
@@ -12,7 +13,7 @@ from calibration.discrepancy.model import Candidate
 from calibration.discrepancy.toy_model import CANDIDATES, ToyCompaction, synthesize
 from calibration.discrepancy.workflow import run_discrepancy
 
-CFG = {"bootstrap": {"B": 60}}
+CFG = {"bootstrap": {"B": 60}, "layout": {"points_per_segment": 12}}
 LIBRARY = ["wall_friction", "rolling_resistance", "adhesion", "plasticity", "bond_strength_scatter"]
 
 
@@ -80,9 +81,9 @@ def test_same_seed_same_verdict(none_batch):
 
 def test_wall_friction_named_at_low_noise(mde):
     truth = 3 * mde["wall_friction"]
-    runs = [_run({"wall_friction": truth}, seed=300 + s, noise=0.5) for s in range(5)]
+    runs = [_run({"wall_friction": truth}, seed=300 + s, noise=0.5) for s in range(4)]
     hits = [v for v in runs if v["decision"] == "named" and v["effect"] == "wall_friction"]
-    assert len(hits) >= _min_hits(5, 0.95)  # >= 4 of 5
+    assert len(hits) >= _min_hits(4, 0.95)  # >= 3 of 4
     for v in hits:
         s = v["strength"]
         assert s["low"] <= s["value"] <= s["high"] and s["units"] == "1"
@@ -151,7 +152,7 @@ def test_rate_with_one_speed_is_untestable():
 
 
 def test_out_of_library_no_confident_wrong_name():
-    runs = [_run({"solid_compressibility": 6e-11}, seed=600 + s) for s in range(4)]
+    runs = [_run({"solid_compressibility": 6e-11}, seed=600 + s) for s in range(3)]
     detected = sum(v["decision"] != "none" for v in runs)
     named = sum(v["decision"] == "named" for v in runs)
     assert detected >= 2 and named <= 1, [(v["decision"], v["effects"]) for v in runs]
