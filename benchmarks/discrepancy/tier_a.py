@@ -36,7 +36,7 @@ NOISES = (0.5, 1.0, 2.0)
 STRENGTHS = (1.0, 3.0)
 
 
-def pilot_mde(B: int = 40) -> dict:
+def pilot_mde(B: int = 60) -> dict:
     """MDE (candidate units) of every hidden effect at noise 1 from a null data set (seed 0)."""
     extra = [Candidate(n, "1/Pa", 1e-9, 1e-11, (), "mean", "pilot only") for n in OUT_OF_LIBRARY]
     lib = [

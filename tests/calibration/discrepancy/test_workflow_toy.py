@@ -164,3 +164,24 @@ def test_figures(tmp_path, effect_batch):
     v = effect_batch["wall_friction"][0]
     paths = all_figures(v, tmp_path)
     assert all(p.stat().st_size > 1000 for p in paths)
+
+
+def test_wall_friction_without_s6_is_untestable():
+    v = _run({"wall_friction": 0.1}, seed=700, lower=False)
+    c = v["candidates"]["wall_friction"]
+    assert not c["testable"] and "S6" in c["reason"] and c["mde"] is None
+    assert "S6" not in v["discrepancy_map"]
+    assert v["effect"] != "wall_friction"
+
+
+def test_model_covariance_enters_sigma(none_batch):
+    sd = {
+        "loading_volume_reduction": 0.003,
+        "unloading_volume_reduction": 0.003,
+        "transmission_ratio": 0.003,
+        "strength_mean": 0.03,
+        "strength_log_sd": 0.0,
+    }
+    v = _run({}, seed=100, model=ToyCompaction(model_sd=sd))
+    assert v["iterations"][0]["chi2"] < none_batch[0]["iterations"][0]["chi2"]
+    assert np.all(np.array(v["vectors"]["sd"]) >= np.array(none_batch[0]["vectors"]["sd"]) - 1e-15)
