@@ -5,7 +5,7 @@ factor of their own Sigma block, so correlated neighbours count once); ``R ~ 1``
 floor.  Excess discrepancy ``D = sqrt(max(R^2 - 1, 0))``, gap closure ``1 - D_after / D_before``
 (None when ``D_before = 0``).  Reported per segment and overall, for held-out blocks
 (interpolation) and the held-out condition (a strength level, extrapolation) separately, with
-the raw-unit RMSE.
+the raw-unit RMSE (where the entries share one observable, so one unit).
 """
 
 from __future__ import annotations
@@ -16,14 +16,15 @@ from scipy.stats import norm
 from calibration.discrepancy.noise import Whitener
 
 
-def _rd(y, m, sigma, idx) -> dict:
+def _rd(y, m, sigma, idx, observable) -> dict:
     z = Whitener(sigma, idx)(y - m)
     r = float(np.sqrt(np.mean(z**2)))
+    one = len(set(observable[idx].tolist())) == 1  # raw RMSE only within one observable's units
     return {
         "R": r,
         "D": float(np.sqrt(max(r * r - 1.0, 0.0))),
         "n": int(len(idx)),
-        "rmse_raw": float(np.sqrt(np.mean((y - m)[idx] ** 2))),
+        "rmse_raw": float(np.sqrt(np.mean((y - m)[idx] ** 2))) if one else None,
     }
 
 
@@ -38,8 +39,8 @@ def heldout_gap(y: np.ndarray, m: np.ndarray, sigma: np.ndarray, layout) -> dict
             continue
         segs = {}
         for s in dict.fromkeys(layout.segment[idx].tolist()):
-            segs[str(s)] = _rd(y, m, sigma, idx[layout.segment[idx] == s])
-        out[kind] = {"overall": _rd(y, m, sigma, idx), "segments": segs}
+            segs[str(s)] = _rd(y, m, sigma, idx[layout.segment[idx] == s], layout.observable)
+        out[kind] = {"overall": _rd(y, m, sigma, idx, layout.observable), "segments": segs}
     return out
 
 
