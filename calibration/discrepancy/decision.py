@@ -20,6 +20,10 @@ Naming, with ``k*`` the testable candidate of largest ``LR``:
 Outcomes: an untestable candidate (fitted anyway) with ``LR >= LR_k*`` that passes (a) ->
 ``untestable``; (a)-(c) pass, (d) fails -> ``ambiguous`` {k*, 2nd}; (a)-(d) -> ``named``; (a)
 fails or (b)/(c) fail -> ``unexplained`` (never a name).
+
+(e) post-addition residual test (applied in :mod:`~calibration.discrepancy.workflow`): after
+adding k*, the next iteration's outcome must be ``none`` or another name; otherwise the verdict
+is ``unexplained`` (k* kept under ``partial``), since k* may mimic an effect outside the library.
 """
 
 from __future__ import annotations

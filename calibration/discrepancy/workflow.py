@@ -65,7 +65,7 @@ _RANGES = {
     ("decision", "alpha"): (float, 1e-4, 0.5),
     ("decision", "margin"): (float, 0, 1e6),
     ("decision", "heldout_alpha"): (float, 1e-4, 0.5),
-    ("decision", "max_additions"): (int, 0, 2),
+    ("decision", "max_additions"): (int, 1, 2),
     ("decision", "shortlist"): (int, 1, 50),
     ("decision", "iota_min"): (float, 0, 0.99),
     ("decision", "power"): (float, 0.5, 0.999),
@@ -354,30 +354,42 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
         iters.append(it)
         first = first or it
         final = it
-        if it["decision"]["decision"] != "named":
-            break
+        if it["decision"]["decision"] != "named" or len(added) == cfg["decision"]["max_additions"]:
+            break  # at the cap a further name is reported as the remainder, not added
         added.append(it["decision"]["effect"])
         warm = it["ext"].x
     last = iters[-1]
     m_after = last["base"].m
-    if last["decision"]["decision"] == "named":  # stopped by the cap: the last extended fit is the model
-        m_after = last["ext"].m
     sigma0 = first["sigma"]
     before = heldout_gap(y, first["base"].m, sigma0, layout)
     after = heldout_gap(y, m_after, sigma0, layout)
+    remainder = last["decision"]["decision"] if added else None
     decision = "named" if added else last["decision"]["decision"]
-    strength = None
+    reason, alternatives = last["decision"]["reason"], last["decision"]["alternatives"]
+    strength = partial = None
     if added:
         s = dict(iters[0]["candidates"][added[0]]["strength"])
         strength = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"]}
+    if added and remainder not in ("none", "named"):
+        # post-addition residual test (pitfall 10): a name stands only if the extended model leaves
+        # no discrepancy the library cannot explain; else the named effect may be a mimic
+        partial = {"effects": list(added), "strength": strength, "remainder": remainder}
+        decision, strength = "unexplained", None
+        alternatives = list(added) + [a for a in alternatives if a not in added]
+        reason = (
+            f"adding {' + '.join(added)} leaves a discrepancy ({remainder}: {reason}); "
+            "not named, it may mimic an effect outside the library"
+        )
+        added = []
     sd = np.sqrt(np.diag(sigma0))
     verdict = {
         "decision": decision,
         "effect": added[0] if added else None,
         "effects": added,
-        "alternatives": last["decision"]["alternatives"],
-        "reason": last["decision"]["reason"],
-        "remainder": last["decision"]["decision"] if added else None,
+        "alternatives": alternatives,
+        "reason": reason,
+        "remainder": remainder,
+        "partial": partial,
         "strength": strength,
         "gap_before": before,
         "gap_after": after,
@@ -393,9 +405,7 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
             "m_after": np.asarray(m_after).tolist(),
         },
         "theta_before": first["theta"],
-        "theta_after": final["theta"]
-        if not (final["decision"]["decision"] == "named")
-        else dict(zip(list(model.theta_names) + added, map(float, final["ext"].x), strict=True)),
+        "theta_after": final["theta"],
         "seeds": {
             "seed": int(seed),
             "fit": "SeedSequence(seed).spawn(2)[0]",
