@@ -19,6 +19,7 @@ include: "workflow/rules/optimise.smk"
 include: "workflow/rules/verify.smk"
 include: "workflow/rules/collect.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/discrepancy.smk"
 
 
 rule all:

@@ -43,7 +43,7 @@ import yaml
 from dem.config_species import INTERACTION_FIELDS
 from dem.units import DIMENSIONS, parse_unit
 
-__all__ = ["FIELDS", "SI_UNITS", "format_value", "point_config", "write_point_config"]
+__all__ = ["FIELDS", "SI_UNITS", "format_value", "point_config", "read_value", "write_point_config"]
 
 INT = "integer"
 DL = "dimensionless"
@@ -275,6 +275,24 @@ def point_config(template: dict, values: dict) -> dict:
             for other in EXCLUSIVE.get((ctx, field), ()):
                 node.pop(other, None)
     return cfg
+
+
+def read_value(template: dict, path: str) -> float | None:
+    """The SI value of target ``path`` in config dict ``template`` (the first field it names),
+    or None where the template does not set it (e.g. the die wall's friction when only the
+    punches have one)."""
+    from dem.units import parse_quantity
+
+    cfg = copy.deepcopy(template)
+    for node, field, ctx in _resolve(cfg, str(path)):
+        if field not in node:
+            continue
+        dim = FIELDS[ctx][field]
+        if dim in (INT, DL):
+            return float(node[field])
+        expected = "N m-1.5" if dim == "stiffness" else dim
+        return float(parse_quantity(node[field], expected, str(path)))
+    return None
 
 
 def write_point_config(template_path, values: dict, out_path) -> Path:

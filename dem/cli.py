@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cli_press
+from . import cli_discrepancy, cli_press
 from .config import ConfigError, RunConfig, build_simulation, load_config
 
 __all__ = ["main"]
@@ -216,6 +216,7 @@ def parser() -> argparse.ArgumentParser:
     i.add_argument("run", metavar="RUN.nc")
     i.set_defaults(func=inspect)
     cli_press.add_parser(sub, _positive_int)
+    cli_discrepancy.add_parsers(sub, _positive_int)
     for name, text in (("figures", "write the PNG figures of a press run file"),
                        ("vtk", "write ParaView .vtu files of a press run's snapshots")):  # fmt: skip
         e = sub.add_parser(name, help=text)

@@ -39,7 +39,8 @@ Verdict keys
 ------------
 ``decision`` (none | named | ambiguous | unexplained | untestable), ``effect`` (first name or
 None), ``effects`` (greedy path, <= 2), ``alternatives``, ``reason``, ``remainder`` (outcome
-after the additions), ``partial`` (effects added before an unexplained remainder, rule (e)), ``strength`` {value, low, high, units} (95 % profile interval),
+after the additions), ``partial`` (effects added before an unexplained remainder, rule (e)),
+``strength`` {value, low, high, units} (95 % profile interval),
 ``gap_before`` / ``gap_after`` / ``gap_closure`` (held-out ``block``, ``condition``, ``all``;
 overall and per segment), ``candidates`` (score, score_p, identifiability, testable, reason,
 mde, LR, delta_bic, delta_aicc, p_value, strength, heldout, margin, segment_profile,

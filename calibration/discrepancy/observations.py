@@ -19,7 +19,8 @@ measured data, before any residual is seen.  Grid points are segment mid-points.
 
 ``strength_log_sd`` is a second-moment observable computed across all replicates: the pooled
 within-replicate SD ``s`` (dof = tablets - replicates at the level, between-replicate shifts
-excluded), bias-corrected so that ``E[ln s] = ln sigma`` for Gaussian scatter; the same value is
+excluded; with one tablet per level and replicate, as in DEM runs, the SD across replicates),
+bias-corrected so that ``E[ln s] = ln sigma`` for Gaussian scatter; the same value is
 put in every replicate row, and its variance is the analytic ``1 / (2 dof)``
 (:attr:`Layout.fixed_variance`), not a replicate estimate.
 """
@@ -252,8 +253,8 @@ class Layout:
                 layout.fixed_variance[sel] = np.where(dof > 0, 1.0 / (2.0 * np.maximum(dof, 1)), math.nan)
             if np.any(dof < 1):
                 raise ValueError(
-                    "every strength level needs at least two tablets in some replicate "
-                    "(the within-replicate SD needs dof >= 1)"
+                    "every strength level needs at least two tablets (in some replicate, or one in "
+                    "each of two replicates): the strength SD needs dof >= 1"
                 )
         return layout
 
@@ -321,15 +322,20 @@ class Layout:
 
 
 def _strength_log_sd(layout: Layout, cs: CurveSet) -> tuple[np.ndarray, np.ndarray]:
-    """Bias-corrected ln of the pooled within-replicate SD per level, and its dof."""
+    """Bias-corrected ln of the pooled within-replicate SD per level, and its dof.
+
+    Where no replicate has two tablets at any level (a DEM run is one packing with one tablet
+    per level, and so is a simulator series in which every tablet is its own replicate), the
+    SD is taken across the replicates instead (dof = tablets at the level - 1)."""
     lev, rep_idx = layout._assign(cs)
     s = cs.strength[1]
     nl = len(layout.level_pressure)
+    within = any(np.sum((lev == k) & (rep_idx == r)) > 1 for k in range(nl) for r in np.unique(rep_idx))
     out, dofs = np.full(nl, math.nan), np.zeros(nl)
     for k in range(nl):
+        groups = [s[(lev == k) & (rep_idx == r)] for r in np.unique(rep_idx)] if within else [s[lev == k]]
         ss, dof = 0.0, 0
-        for r in np.unique(rep_idx):
-            v = s[(lev == k) & (rep_idx == r)]
+        for v in groups:
             if len(v) > 1:
                 ss += float(np.sum((v - v.mean()) ** 2))
                 dof += len(v) - 1

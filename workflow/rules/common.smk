@@ -95,4 +95,57 @@ def get_final_outputs():
     return (
         ["results/dataset.nc", "results/report/summary.md"]
         + expand("results/report/{material}/{figure}.png", material=MATERIALS, figure=FIGURES)
+        + get_disc_outputs()
     )
+
+
+# --- discrepancy workflow (workflow/rules/discrepancy.smk) -------------------------------------
+DISC = config["discrepancy"]
+DISC_CASES = list(DISC["cases"]) if DISC["enabled"] else []
+DISC_SETUP = project_path(DISC["setup"])
+DISC_FIGURES = ["discrepancy_map", "residuals", "candidates", "measured_vs_simulated", "confirmation"]
+if DISC_CASES:
+    from calibration.discrepancy_runs import probe_names as _probe_names
+    from calibration.pipeline.discrepancy_stage import confirm_names as _confirm_names
+    from calibration.pipeline.discrepancy_stage import load_setup as _load_disc_setup
+
+    _disc_setup, _ = _load_disc_setup(DISC_SETUP, ROOT)
+    DISC_POINTS = [f"p{i:02d}" for i in range(_disc_setup.n_design)]
+    DISC_PROBES = _probe_names(_disc_setup)
+    DISC_CONFIRM = _confirm_names(_disc_setup)
+else:
+    DISC_POINTS, DISC_PROBES, DISC_CONFIRM = [], [], []
+
+
+wildcard_constraints:
+    case="|".join(re.escape(c) for c in DISC_CASES) or "NO_CASE",
+    dpoint=r"p\d\d",
+    probe=r"[a-z_]+_s\d+",
+    confirm=r"s\d+",
+
+
+def get_disc_design_runs(wildcards):
+    return expand("results/discrepancy/design/{dpoint}.nc", dpoint=DISC_POINTS)
+
+
+def get_disc_measured_files(wildcards):
+    folder = Path(project_path(DISC["cases"][wildcards.case]["measured"]))
+    return [str(folder / f) for f in ("metadata.yaml", "tabletability.csv", "punch_curves.csv")]
+
+
+def get_disc_probe_runs(wildcards):
+    return expand("results/discrepancy/{case}/probe/{probe}.nc", case=wildcards.case, probe=DISC_PROBES)
+
+
+def get_disc_confirm_runs(wildcards):
+    return expand("results/discrepancy/{case}/confirm/{confirm}.nc", case=wildcards.case, confirm=DISC_CONFIRM)
+
+
+def get_disc_outputs():
+    return expand("results/discrepancy/{case}/verdict.json", case=DISC_CASES) + expand(
+        "results/report/discrepancy/{case}/{figure}.png", case=DISC_CASES, figure=DISC_FIGURES
+    )
+
+
+if DISC_CASES and _disc_setup.probe_at != "fit":
+    raise WorkflowError(f"{DISC_SETUP}: the workflow runs the probes at each case's fit (probe_at: fit)")

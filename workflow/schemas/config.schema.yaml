@@ -177,6 +177,39 @@ properties:
         minimum: 50
         description: Resolution of the PNG figures.
         default: 110
+  discrepancy:
+    type: object
+    description: >
+      The discrepancy workflow (workflow/rules/discrepancy.smk, README.md "Discrepancy
+      workflow"): for each case, a measured data set in the data/ format with punch_curves.csv,
+      find where the base model (every candidate effect off) misses the data, name the missing
+      effect, add it and confirm the closed gap with real DEM runs.
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled:
+        type: boolean
+        description: Run the discrepancy cases as part of the default target.
+        default: false
+      setup:
+        type: string
+        description: >
+          The set-up YAML (base model template, calibration-scale overrides, calibrated
+          parameters theta, design size, seeds, analysis settings), as for tabletdem
+          discrepancy --setup.
+        default: config/discrepancy/pgs.yaml
+      cases:
+        type: object
+        description: "Case name: {measured: data set folder}; every case is analysed on its own."
+        default: {}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [measured]
+          properties:
+            measured:
+              type: string
+              description: Folder of the measured (or tabletdem synthesize) data set.
   materials:
     type: object
     description: >

@@ -1,0 +1,156 @@
+"""The DEM-backed model of the discrepancy workflow (the protocol of
+:mod:`calibration.discrepancy.model`).
+
+Built from finished runs (:mod:`calibration.discrepancy_runs`):
+
+- the base model m0(theta): a Kriging surrogate (:class:`calibration.surrogate.CurveSurrogate`,
+  noise term for the DEM scatter) of the layout vector of each base-model design run, over
+  theta in the unit cube; entries a single run cannot give (the replicate-scatter observable)
+  come from the reference runs at theta0 and do not depend on theta;
+- each candidate effect k as a linear fingerprint at theta0:
+  m_k(theta, phi) = m0(theta) + phi / probe_k * (v(probe runs) - v(reference runs)), the two
+  sets of runs sharing their packing seeds (common random numbers), so the difference is the
+  effect's and not the packing's;
+- the model covariance (diagonal): the surrogate's latent variance plus Sigma_DEM, the
+  packing-seed variance of one run from the reference runs (the design runs share one packing,
+  so the surrogate predicts that packing's curves, not the mean over packings); the
+  fingerprints' own scatter is left out (common random numbers keep it small) and the claim is
+  checked by the confirmation runs instead.
+
+theta is in unit-cube coordinates (``theta_low`` 0, ``theta_high`` 1; log-scaled parameters
+such as the shear modulus are uniform in the log); :meth:`DEMModel.physical` converts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .discrepancy.model import Candidate
+from .effects import EFFECTS
+from .surrogate import CurveSurrogate
+from .synthesize import curveset_of
+
+__all__ = ["DEMModel", "curveset"]
+
+
+def curveset(runs: list[dict], punch_speed: float | None = None):
+    """A CurveSet with one replicate per run (:func:`calibration.synthesize.curveset_of`)."""
+    return curveset_of(runs, punch_speed)
+
+
+class DEMModel:
+    """Discrepancy model from DEM runs (module docstring).
+
+    Parameters
+    ----------
+    space : ParameterSpace of theta
+    design_unit : (n, d) unit-cube design points; design_runs : their run_curves dicts (None:
+        the run stopped early and is left out)
+    reference : run_curves dicts of the base model at ``theta_ref`` (unit cube), one per seed
+    probes : ``{effect: [run_curves dicts]}`` at ``theta_ref`` with the effect at its probe
+        step, item K sharing the packing of ``reference[K]``
+    probe_steps : ``{effect: step}``
+    """
+
+    def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
+                 punch_speed=None, seed: int = 0):  # fmt: skip
+        self.space = space
+        keep = [i for i, r in enumerate(design_runs) if r is not None]
+        if len(keep) < space.dim + 2:
+            raise ValueError(f"only {len(keep)} usable base-model runs for {space.dim} parameters "
+                             f"(need at least {space.dim + 2})")  # fmt: skip
+        self.design_unit = np.asarray(design_unit, float)[keep]
+        self.design_runs = [design_runs[i] for i in keep]
+        self.reference = list(reference)
+        self.probes = {k: list(v) for k, v in probes.items()}
+        self.probe_steps = dict(probe_steps)
+        self.theta_ref = np.asarray(theta_ref, float)
+        self.punch_speed = punch_speed
+        self.seed = int(seed)
+        self.theta_names = [f"{p.name} (unit)" for p in space]
+        self.theta_low = np.zeros(space.dim)
+        self.theta_high = np.ones(space.dim)
+        self.candidates = [
+            Candidate(name=k, units=EFFECTS[k].units, upper=EFFECTS[k].upper, probe=self.probe_steps[k],
+                      requires=_requires(k), kind=EFFECTS[k].kind, description=EFFECTS[k].description)
+            for k in self.probes
+        ]  # fmt: skip
+        self._cache: dict[int, dict] = {}
+
+    def physical(self, theta_unit) -> dict[str, float]:
+        """``{parameter: value}`` in its units at unit-cube ``theta_unit``."""
+        x = self.space.from_unit(np.clip(np.asarray(theta_unit, float), 0.0, 1.0))
+        return {p.name: float(v) for p, v in zip(self.space, x, strict=True)}
+
+    # --- the layout-dependent parts, built once per layout --------------------------------------
+    def _parts(self, layout) -> dict:
+        key = id(layout)
+        if key in self._cache:
+            return self._cache[key]
+        V = np.array([layout.mean_vector(curveset([r], self.punch_speed)) for r in self.design_runs])
+        gp_cols = np.flatnonzero(np.all(np.isfinite(V), axis=0))
+        sur = CurveSurrogate(noise=True, seed=self.seed).fit(self.design_unit, V[:, gp_cols])
+        ref = layout.mean_vector(curveset(self.reference, self.punch_speed))
+        prints = {}
+        for k, runs in self.probes.items():
+            n = len(runs)
+            base = layout.mean_vector(curveset(self.reference[:n], self.punch_speed))
+            probe = layout.mean_vector(curveset(runs, self.punch_speed))
+            d = (probe - base) / self.probe_steps[k]
+            prints[k] = np.where(np.isfinite(d), d, 0.0)
+        parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints,
+                 "scatter": self._seed_scatter(layout, gp_cols)}
+        self._cache[key] = parts
+        return parts
+
+    def _seed_scatter(self, layout, gp_cols) -> np.ndarray:
+        """Sigma_DEM (n_obs,): the packing-seed variance of one run, from the reference runs
+        (one per seed), pooled over each segment's entries (a few seeds give a rough variance
+        per entry, a segment's mean of them is steadier).  The base model's runs share one
+        packing (common random numbers), so its prediction carries one packing's offset:
+        this variance is part of the model's error.  For the replicate-scatter observable
+        (one value from all reference seeds) the variance of a log SD, 1 / (2 dof)."""
+        out = np.zeros(layout.n_obs)
+        if len(self.reference) < 2:
+            return out
+        R = layout.vectors(curveset(self.reference, self.punch_speed))
+        var = np.var(R, axis=0, ddof=1)
+        cols = np.zeros(layout.n_obs, bool)
+        cols[gp_cols] = True
+        for seg in dict.fromkeys(layout.segment.tolist()):
+            sel = (layout.segment == seg) & cols & np.isfinite(var)
+            if sel.any():
+                out[sel] = float(np.mean(var[sel]))
+        log_sd = (layout.observable == "strength_log_sd") & ~cols
+        out[log_sd] = 1.0 / (2.0 * max(len(self.reference) - 1, 1))
+        return out
+
+    def base_mean(self, theta, layout) -> tuple[np.ndarray, np.ndarray]:
+        """``(m0 (n_obs,), latent variance (n_obs,))`` of the base model at unit-cube ``theta``."""
+        parts = self._parts(layout)
+        m = parts["ref"].copy()
+        var = np.zeros(layout.n_obs)
+        mu, sd = parts["surrogate"].predict(np.asarray(theta, float)[None, :], return_std=True)
+        m[parts["gp_cols"]] = mu[0]
+        var[parts["gp_cols"]] = np.asarray(sd)[0] ** 2
+        return m, var
+
+    def predict(self, theta, phi: dict, layout) -> np.ndarray:
+        parts = self._parts(layout)
+        m, _ = self.base_mean(theta, layout)
+        for k, v in (phi or {}).items():
+            if v:
+                m = m + float(v) * parts["prints"][k]
+        return m
+
+    def model_covariance(self, theta, layout) -> np.ndarray:
+        """Diagonal: the surrogate's latent variance plus the packing-seed variance
+        (:meth:`_seed_scatter`)."""
+        _, var = self.base_mean(theta, layout)
+        return np.diag(var + self._parts(layout)["scatter"])
+
+
+def _requires(name: str) -> tuple:
+    """The layout features that separate an effect (:class:`calibration.discrepancy.model.Candidate`)."""
+    return {"wall_friction": ("S6",), "plasticity": ("S4",), "bond_strength_scatter": ("S5v",),
+            "adhesion": ("S4",), "rolling_resistance": ("S1",)}.get(name, ())  # fmt: skip

@@ -1,0 +1,85 @@
+"""Figures and a Markdown summary of a confirmed discrepancy verdict
+(:func:`calibration.pipeline.discrepancy_stage.verdict`).
+
+Figures (:mod:`calibration.discrepancy.plots`): ``discrepancy_map.png``, ``residuals.png``,
+``candidates.png``, ``measured_vs_simulated.png`` (the linearised DEM model before and after)
+and ``confirmation.png`` (the same against the real DEM runs: reference runs at theta0 before,
+confirmation runs of the final model after).
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+
+__all__ = ["FIGURES", "summary_markdown", "write_figures", "write_report"]
+
+FIGURES = ("discrepancy_map", "residuals", "candidates", "measured_vs_simulated", "confirmation")
+
+
+def write_figures(verdict: dict, directory) -> list[Path]:
+    """Every figure of :data:`FIGURES` into ``directory``."""
+    from calibration.discrepancy import plots
+
+    d = Path(directory)
+    out = plots.all_figures(verdict, d)
+    conf = verdict.get("confirmation") or {}
+    v = copy.deepcopy(verdict)
+    if "m_before" in conf:
+        v["vectors"]["m_before"], v["vectors"]["m_after"] = conf["m_before"], conf["m_after"]
+        v["decision"] = f"DEM confirmation ({verdict['decision']})"
+    out.append(plots.measured_vs_simulated(v, d / "confirmation.png"))
+    return out
+
+
+def _f(x, fmt: str = ".3g") -> str:
+    return "n/a" if x is None else format(float(x), fmt)
+
+
+def _overall(gap: dict | None) -> dict:
+    """Every held-out entry's ``{R, D, n, rmse_raw}`` of a held-out gap result."""
+    return ((gap or {}).get("all") or {}).get("overall") or {}
+
+
+def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
+    """A short Markdown summary: decision, effect, strength, held-out gap before and after (the
+    model and the DEM confirmation) and the candidate table."""
+    s = verdict.get("strength") or {}
+    conf = verdict.get("confirmation") or {}
+    lines = [f"# {title}", "", f"- decision: **{verdict['decision']}**", f"- effect: {verdict.get('effect')}"]
+    if s:
+        lines.append(f"- strength: {_f(s.get('value'))} {s.get('units', '')} "
+                     f"(interval {_f(s.get('low'))} .. {_f(s.get('high'))})")  # fmt: skip
+    lines.append(f"- reason: {verdict.get('reason')}")
+    for label, gb, ga in (("model", verdict.get("gap_before"), verdict.get("gap_after")),
+                          ("DEM", conf.get("gap_before"), conf.get("gap_after"))):  # fmt: skip
+        b, a = _overall(gb), _overall(ga)
+        if b:
+            lines.append(f"- held-out excess discrepancy D ({label}): {_f(b.get('D'))} before, "
+                         f"{_f(a.get('D'))} after; whitened RMSE {_f(b.get('R'))} -> "
+                         f"{_f(a.get('R'))}")  # fmt: skip
+    if conf.get("confirmed") is not None:
+        lines.append(f"- confirmed by the DEM runs: {'yes' if conf['confirmed'] else 'no'}")
+    lines += ["", "| candidate | testable | identifiability | score | LR | p | strength | MDE |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    for name, c in (verdict.get("candidates") or {}).items():
+        st = c.get("strength") or {}
+        lines.append(f"| {name} | {'yes' if c.get('testable') else 'no: ' + str(c.get('reason'))} | "
+                     f"{_f(c.get('identifiability'), '.2f')} | {_f(c.get('score'))} | {_f(c.get('LR'))} | "
+                     f"{_f(c.get('p_value'))} | {_f(st.get('value'))} | {_f(c.get('mde'))} |")  # fmt: skip
+    lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
+    for seg, m in (verdict.get("discrepancy_map") or {}).items():
+        lines.append(f"| {seg} | {_f(m.get('chi2_per_n'))} | {_f(m.get('bias'))} | {_f(m.get('p'))} |")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(verdict: dict, out) -> Path:
+    """``out/report.md`` and the figures in ``out/figures/``."""
+    out = Path(out)
+    write_figures(verdict, out / "figures")
+    path = out / "report.md"
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(summary_markdown(verdict))
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,190 @@
+"""The DEM runs of the discrepancy workflow: base-model design, reference, probe and
+confirmation runs, each a resumable press run in its own folder.
+
+A :class:`DiscrepancySetup` holds the material template, the calibration-scale overrides, the
+base model's calibrated parameters theta (:class:`calibration.parameters.ParameterSpace`), the
+design size, the packing seed of the model runs and the probe steps of the effects.  Every run
+is the template with the overrides, every effect of :mod:`calibration.effects` off except the
+ones asked for, theta, and a seed:
+
+- ``design/pNN``: the base model at the points of an optimal Latin hypercube over theta, packing
+  seed ``seed`` (as the calibration runs: the scatter between them is the surrogate's noise);
+- ``probe/ref_sK``: the base model at the baseline fit theta0 (``probe_at: fit``; or at the
+  design centre, shared by every data set: ``probe_at: centre``), packing seeds ``seed + K``
+  (K = 1 .. ``reference_seeds``): the DEM seed scatter (Sigma_DEM) and the effects' zero point;
+- ``probe/<effect>_sK``: the same with one effect at its probe step: the effect's fingerprint
+  by common random numbers (the same packing as ``ref_sK``, so the difference is the effect
+  and not the packing); a ``variance`` effect gets every seed, a ``mean`` effect the first;
+- ``confirm/sK``: the final model (theta, the named effect's strength) at the reference seeds,
+  to confirm the claim with the real DEM and not only the linearised model.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+import yaml
+
+from .design import optimal_latin_hypercube
+from .effects import EFFECTS, effect_values, off_values
+from .parameters import ParameterSpace
+from .run_curves import run_curves
+
+__all__ = ["DiscrepancySetup", "probe_names", "run_point", "load_curves"]
+
+_DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
+             "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
+             "probe_at": "fit", "probe_seeds": None}  # fmt: skip
+
+
+def _fail(where: str, key: str, why: str) -> ValueError:
+    return ValueError(f"{where}: '{key}' {why}")
+
+
+@dataclass
+class DiscrepancySetup:
+    """The model side of the discrepancy workflow (module docstring).  ``overrides`` are
+    run-config paths (:func:`calibration.pipeline.dem_stage.apply_overrides`); ``probe``
+    overrides the effects' default probe steps (:data:`calibration.effects.EFFECTS`)."""
+
+    template: Path
+    space: ParameterSpace
+    overrides: dict = field(default_factory=dict)
+    n_design: int = 8
+    seed: int = 7
+    design_seed: int = 5
+    reference_seeds: int = 3
+    effects: tuple[str, ...] = tuple(_DEFAULTS["effects"])
+    probe: dict = field(default_factory=dict)
+    threads: int = 1
+    probe_at: str = "fit"  # "fit": at each case's theta0; "centre": at the design centre, shared
+    probe_seeds: int | None = None  # seeds of a mean effect's probe runs (None: every reference seed)
+
+    @classmethod
+    def from_dict(cls, cfg: dict, where: str = "discrepancy config", root: Path | None = None):
+        """From a mapping with ``template``, ``parameters`` (ParameterSpace entries) and the
+        optional keys of the dataclass; errors name ``where``, the key and the allowed range."""
+        if not isinstance(cfg, dict):
+            raise ValueError(f"{where}: expected a mapping")
+        known = {"template", "parameters", "overrides", *_DEFAULTS}
+        for k in cfg:
+            if k not in known:
+                raise _fail(where, k, f"is not a key (known: {', '.join(sorted(known))})")
+        for k in ("template", "parameters"):
+            if k not in cfg:
+                raise _fail(where, k, "is missing")
+        template = Path(cfg["template"])
+        if root is not None and not template.is_absolute():
+            template = Path(root) / template
+        if not template.is_file():
+            raise _fail(where, "template", f"names no file ({template})")
+        try:
+            space = ParameterSpace.from_dict(cfg["parameters"])
+        except (TypeError, ValueError) as err:
+            raise _fail(where, "parameters", str(err)) from None
+        vals = {k: cfg.get(k, v) for k, v in _DEFAULTS.items()}
+        for k, lo, hi in (("n_design", 3, 200), ("reference_seeds", 2, 20), ("threads", 1, 64)):
+            if not isinstance(vals[k], int) or not lo <= vals[k] <= hi:
+                raise _fail(where, k, f"must be an integer in [{lo}, {hi}], got {vals[k]!r}")
+        for k in ("seed", "design_seed"):
+            if not isinstance(vals[k], int) or vals[k] < 0:
+                raise _fail(where, k, f"must be an integer >= 0, got {vals[k]!r}")
+        for name in vals["effects"]:
+            if name not in EFFECTS or not EFFECTS[name].testable:
+                ok = ", ".join(n for n, e in EFFECTS.items() if e.testable)
+                raise _fail(where, "effects", f"has '{name}', not an effect with a switch (known: {ok})")
+        for name, step in (vals["probe"] or {}).items():
+            e = EFFECTS.get(name)
+            if e is None or not (0.0 < float(step) <= e.upper):
+                rng = f"(0, {e.upper}] {e.units}" if e else "a known effect"
+                raise _fail(where, f"probe.{name}", f"must be in {rng}, got {step!r}")
+        ps = vals["probe_seeds"]
+        if ps is not None and (not isinstance(ps, int) or not 1 <= ps <= vals["reference_seeds"]):
+            raise _fail(where, "probe_seeds", f"must be an integer in [1, reference_seeds = "
+                                              f"{vals['reference_seeds']}] or null, got {ps!r}")  # fmt: skip
+        if vals["probe_at"] not in ("fit", "centre"):
+            raise _fail(where, "probe_at", f"must be 'fit' or 'centre', got {vals['probe_at']!r}")
+        overrides = cfg.get("overrides") or {}
+        if not isinstance(overrides, dict):
+            raise _fail(where, "overrides", "must be a mapping of run-config paths to values")
+        return cls(template=template, space=space, overrides=dict(overrides), n_design=vals["n_design"],
+                   seed=vals["seed"], design_seed=vals["design_seed"],
+                   reference_seeds=vals["reference_seeds"],
+                   effects=tuple(vals["effects"]), probe=dict(vals["probe"] or {}), threads=vals["threads"],
+                   probe_at=vals["probe_at"], probe_seeds=ps)  # fmt: skip
+
+    def probe_step(self, name: str) -> float:
+        return float(self.probe.get(name, EFFECTS[name].probe))
+
+    def design_unit(self) -> np.ndarray:
+        """The design points (n_design, d) in the unit cube (maximin optimal LHS)."""
+        return optimal_latin_hypercube(self.n_design, self.space.dim, seed=self.design_seed)
+
+    def run_config(self, theta_unit, effects: dict[str, float], seed: int) -> dict:
+        """The press run config at ``theta_unit (d,)`` (unit cube) with ``effects`` on."""
+        from .dem_config import point_config
+        from .pipeline.dem_stage import apply_overrides
+
+        base = apply_overrides(yaml.safe_load(self.template.read_text()), self.overrides)
+        x = self.space.from_unit(np.asarray(theta_unit, float))
+        values = {p.target: float(v) for p, v in zip(self.space, x, strict=True)}
+        return point_config(base, {**off_values(), **effect_values(effects), **values, "seed": int(seed)})
+
+
+def probe_names(setup: DiscrepancySetup) -> list[str]:
+    """Names of the runs at theta0: ``ref_sK`` for every reference seed, and per effect
+    ``<effect>_sK`` for the first ``probe_seeds`` seeds (mean effects) or every seed (variance
+    effects)."""
+    seeds = range(1, setup.reference_seeds + 1)
+    n_mean = setup.probe_seeds or setup.reference_seeds
+    names = [f"ref_s{k}" for k in seeds]
+    for e in setup.effects:
+        names += [f"{e}_s{k}" for k in (seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1))]
+    return names
+
+
+def parse_probe(name: str) -> tuple[str | None, int]:
+    """``"ref_s2"`` -> ``(None, 2)``, ``"wall_friction_s1"`` -> ``("wall_friction", 1)``."""
+    stem, _, k = name.rpartition("_s")
+    if not k.isdigit():
+        raise ValueError(f"not a probe run name: {name!r}")
+    return (None if stem == "ref" else stem), int(k)
+
+
+def run_point(setup: DiscrepancySetup, out: Path, theta_unit, effects: dict[str, float], seed: int,
+              log=None) -> dict:  # fmt: skip
+    """Run one press run into ``out`` (a netCDF path; its work folder beside it) unless it is
+    there already; returns the run's status (also in ``out`` + ``.json``)."""
+    from .pipeline.dem_stage import run_press
+
+    out = Path(out)
+    meta = out.with_suffix(".json")
+    if out.is_file() and meta.is_file():
+        return json.loads(meta.read_text())
+    cfg = setup.run_config(theta_unit, effects, seed)
+    status = run_press(cfg, out, out.with_suffix(".work"), threads=setup.threads, keep_failed=True, log=log)
+    status.update({"theta_unit": [float(v) for v in np.asarray(theta_unit, float)],
+                   "theta": {p.name: float(v) for p, v in zip(setup.space, setup.space.from_unit(theta_unit),
+                                                               strict=True)},
+                   "effects": {k: float(v) for k, v in effects.items()}, "seed": int(seed)})  # fmt: skip
+    tmp = meta.with_name(f".{meta.name}.tmp{os.getpid()}")
+    tmp.write_text(json.dumps(status, indent=1))
+    os.replace(tmp, meta)
+    return status
+
+
+def load_curves(path) -> dict | None:
+    """:func:`calibration.run_curves.run_curves` of a finished run, or None when the run
+    stopped early (exit code != 0) or has no loaded compaction stage."""
+    with xr.open_dataset(path) as ds:
+        if int(ds.attrs.get("workflow_exit_code", 0)) != 0:
+            return None
+        try:
+            return run_curves(ds.load())
+        except ValueError:
+            return None

@@ -1,0 +1,283 @@
+"""Discrepancy stage: DEM runs, baseline fit, probes, verdict and its DEM confirmation.
+
+The steps (each a workflow rule, and in that order :func:`run_all` for ``tabletdem
+discrepancy``), under ``out`` (``results/discrepancy/<case>`` in the workflow):
+
+1. ``design/pNN.nc``: the base model over theta (:mod:`calibration.discrepancy_runs`);
+2. ``baseline.json``: theta0, the base model fitted to the measured data's training entries
+   (the Kriging model of the design runs, whitened least squares, multi-start);
+3. ``probe/<name>.nc``: reference and probe runs at theta0 (:func:`probe_names`);
+4. ``analysis.json``: :func:`calibration.discrepancy.workflow.run_discrepancy` on the
+   :class:`calibration.dem_model.DEMModel` of those runs;
+5. ``confirm/sK.nc``: the final model (theta, the named effects at their strengths; the base
+   model at theta0 when nothing is named) run by the real DEM at the reference seeds;
+6. ``verdict.json``: the analysis plus ``confirmation``: the held-out gap of the DEM runs
+   themselves, before (reference runs at theta0) and after (confirmation runs), with the
+   measured data's Sigma; ``confirmed`` says whether the real DEM closes the gap too.
+
+Every file is written atomically and a step whose file exists is not redone, so an interrupted
+run resumes.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from calibration.discrepancy_runs import DiscrepancySetup, load_curves, parse_probe, probe_names, run_point
+from calibration.effects import EFFECTS
+
+__all__ = ["analyse", "baseline", "confirm_names", "confirm_point", "load_setup", "run_all", "verdict"]
+
+
+def _write_json(path: Path, data: dict) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=1, default=_json_default))
+    os.replace(tmp, path)
+    return path
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(f"not JSON-serialisable: {type(o)}")
+
+
+def load_setup(path, root: Path | None = None) -> tuple[DiscrepancySetup, dict]:
+    """``(model setup, analysis config)`` from a discrepancy setup YAML (keys ``model`` and
+    ``analysis``; ``config/discrepancy.yaml``); errors name the file and the key."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ValueError(f"{path}: cannot read ({err})") from None
+    if not isinstance(raw, dict) or "model" not in raw:
+        raise ValueError(f"{path}: needs a 'model' mapping (and optionally 'analysis', 'seed')")
+    bad = set(raw) - {"model", "analysis", "seed"}
+    if bad:
+        raise ValueError(f"{path}: unknown key(s) {sorted(bad)} (known: model, analysis, seed)")
+    setup = DiscrepancySetup.from_dict(raw["model"], where=f"{path}: model", root=root)
+    from calibration.discrepancy.workflow import resolve_config
+
+    try:
+        analysis = resolve_config(raw.get("analysis"))
+    except ValueError as err:
+        raise ValueError(f"{path}: analysis: {err}") from None
+    seed = raw.get("seed", 0)
+    if not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"{path}: seed must be an integer >= 0, got {seed!r}")
+    analysis = {"config": analysis, "seed": seed}
+    return setup, analysis
+
+
+def design_point(setup: DiscrepancySetup, out: Path, i: int, log=None) -> dict:
+    """Base-model run ``i`` of the design into ``out/design/pNN.nc``."""
+    u = setup.design_unit()[i]
+    return run_point(setup, Path(out) / "design" / f"p{i:02d}.nc", u, {}, setup.seed, log=log)
+
+
+def _design_curves(setup, out: Path) -> tuple[np.ndarray, list]:
+    U = setup.design_unit()
+    runs = [load_curves(Path(out) / "design" / f"p{i:02d}.nc") for i in range(setup.n_design)]
+    return U, runs
+
+
+def _measured(measured_dir):
+    from calibration.discrepancy.observations import read_curveset
+
+    return read_curveset(measured_dir)
+
+
+def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None):
+    from calibration.dem_model import DEMModel
+
+    U, runs = _design_curves(setup, design_out)
+    ok = [r for r in runs if r is not None]
+    reference = reference if reference is not None else ok
+    steps = {k: setup.probe_step(k) for k in (probes or {})}
+    theta_ref = np.full(setup.space.dim, 0.5) if theta_ref is None else theta_ref
+    return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed)
+
+
+def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
+    """Fit theta0 of the base model (module docstring, step 2) into ``out/baseline.json``."""
+    from calibration.discrepancy.fit import Problem, fit
+    from calibration.discrepancy.model import Packing
+    from calibration.discrepancy.noise import Whitener, measurement_covariance, total_covariance
+    from calibration.discrepancy.observations import Layout
+
+    path = Path(out) / "baseline.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    cfg = analysis["config"]
+    measured = _measured(measured_dir)
+    layout = Layout.from_measured(measured, cfg["layout"])
+    rows = layout.vectors(measured)
+    y = rows.mean(axis=0)
+    model = _base_model(setup, design_out, punch_speed=measured.punch_speed)
+    sigma_meas = measurement_covariance(rows, layout, cfg["noise"])
+    theta = np.full(setup.space.dim, 0.5)
+    for _ in range(2):  # Sigma_model at the centre, then at the first fit
+        sigma = total_covariance(sigma_meas, model.model_covariance(theta, layout), y, layout, cfg["noise"])
+        problem = Problem(Packing(model, ()), layout, y, Whitener(sigma, np.flatnonzero(layout.train)))
+        res = fit(problem, np.random.default_rng(analysis["seed"]), cfg["fit"]["n_starts"], warm=theta,
+                  max_nfev=cfg["fit"]["max_nfev"])  # fmt: skip
+        theta = res.u[: setup.space.dim]
+    data = {"theta_unit": theta.tolist(), "theta": model.physical(theta), "chi2": res.chi2,
+            "n_train": int(layout.train.sum()), "n_design_usable": len(model.design_runs)}  # fmt: skip
+    _write_json(path, data)
+    return data
+
+
+def probe_theta(setup: DiscrepancySetup, out: Path) -> np.ndarray:
+    """Where the reference and probe runs are: theta0 of ``out/baseline.json``, or the design
+    centre (``probe_at: centre``)."""
+    if setup.probe_at == "centre":
+        return np.full(setup.space.dim, 0.5)
+    return np.asarray(json.loads((Path(out) / "baseline.json").read_text())["theta_unit"])
+
+
+def probe_point(setup: DiscrepancySetup, out: Path, name: str, log=None) -> dict:
+    """Reference or probe run ``name`` at :func:`probe_theta` into ``out/probe/``."""
+    theta = probe_theta(setup, out)
+    effect, k = parse_probe(name)
+    effects = {} if effect is None else {effect: setup.probe_step(effect)}
+    return run_point(setup, Path(out) / "probe" / f"{name}.nc", theta, effects, setup.seed + k, log=log)
+
+
+def probe_dir(setup: DiscrepancySetup, design_out: Path, out: Path) -> Path:
+    """The folder holding ``probe/``: the case's, or with ``probe_at: centre`` the design's."""
+    return Path(design_out) if setup.probe_at == "centre" else Path(out)
+
+
+def _dem_model(setup, design_out: Path, out: Path, punch_speed):
+    theta = probe_theta(setup, out)
+    pdir = probe_dir(setup, design_out, out)
+    curves = {n: load_curves(pdir / "probe" / f"{n}.nc") for n in probe_names(setup)}
+    k_ref = range(1, setup.reference_seeds + 1)
+    reference = [curves[f"ref_s{k}"] for k in k_ref]
+    if any(r is None for r in reference):
+        raise RuntimeError(f"{out}: a reference run at theta0 stopped early; see probe/ref_s*.json")
+    probes = {}
+    n_mean = setup.probe_seeds or setup.reference_seeds
+    for e in setup.effects:
+        ks = k_ref if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
+        runs = [curves[f"{e}_s{k}"] for k in ks]
+        if all(r is not None for r in runs):
+            probes[e] = runs
+    return _base_model(setup, design_out, reference, probes, theta, punch_speed)
+
+
+def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
+    """Step 4: the verdict of the linearised DEM model into ``out/analysis.json``."""
+    from calibration.discrepancy.workflow import run_discrepancy
+
+    path = Path(out) / "analysis.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    measured = _measured(measured_dir)
+    model = _dem_model(setup, design_out, out, measured.punch_speed)
+    verdict = run_discrepancy(model, measured, analysis["config"], analysis["seed"])
+    names = list(model.theta_names)
+    for key in ("theta_before", "theta_after"):
+        th = verdict.get(key) or {}
+        u = [th.get(n) for n in names]
+        if all(v is not None for v in u):
+            verdict[key + "_physical"] = model.physical(np.asarray(u, float))
+    verdict["skipped_effects"] = [e for e in setup.effects if e not in model.probes]
+    _write_json(path, verdict)
+    return verdict
+
+
+def confirm_names(setup: DiscrepancySetup) -> list[str]:
+    return [f"s{k}" for k in range(1, setup.reference_seeds + 1)]
+
+
+def _final_model(verdict: dict, setup: DiscrepancySetup) -> tuple[np.ndarray, dict]:
+    names = [f"{p.name} (unit)" for p in setup.space]
+    th = verdict["theta_after"] if verdict.get("effects") else verdict["theta_before"]
+    theta = np.array([th[n] for n in names], float)
+    effects = {e: float(np.clip(th[e], 0.0, EFFECTS[e].upper)) for e in verdict.get("effects") or []}
+    return theta, effects
+
+
+def confirm_point(setup: DiscrepancySetup, out: Path, name: str, log=None) -> dict:
+    """Step 5: confirmation run ``name`` (``sK``) of the final model into ``out/confirm/``."""
+    verdict = json.loads((Path(out) / "analysis.json").read_text())
+    theta, effects = _final_model(verdict, setup)
+    k = int(name[1:])
+    return run_point(setup, Path(out) / "confirm" / f"{name}.nc", theta, effects, setup.seed + k, log=log)
+
+
+def verdict(setup: DiscrepancySetup, measured_dir, analysis: dict, out: Path, design_out=None) -> dict:
+    """Step 6: the analysis with the DEM confirmation into ``out/verdict.json``."""
+    from calibration.dem_model import curveset
+    from calibration.discrepancy.gap import closure, heldout_gap
+    from calibration.discrepancy.observations import Layout
+
+    out = Path(out)
+    design_out = out if design_out is None else Path(design_out)
+    path = out / "verdict.json"
+    if path.is_file():
+        return json.loads(path.read_text())
+    res = json.loads((out / "analysis.json").read_text())
+    measured = _measured(measured_dir)
+    layout = Layout.from_measured(measured, res["config"]["layout"])
+    y = np.asarray(res["vectors"]["y"], float)
+    sd = np.asarray(res["vectors"]["sd"], float)
+    sigma = np.diag(sd**2)
+    pdir = probe_dir(setup, design_out, out)
+    ref = [load_curves(pdir / "probe" / f"ref_s{k[1:]}.nc") for k in confirm_names(setup)]
+    conf = [load_curves(out / "confirm" / f"{k}.nc") for k in confirm_names(setup)]
+    block = {"runs": confirm_names(setup), "usable": int(sum(c is not None for c in conf))}
+    if all(c is not None for c in conf):
+        m_before = layout.mean_vector(curveset(ref, measured.punch_speed))
+        m_after = layout.mean_vector(curveset(conf, measured.punch_speed))
+        before, after = heldout_gap(y, m_before, sigma, layout), heldout_gap(y, m_after, sigma, layout)
+        gc = closure(before, after)
+        block.update({"gap_before": before, "gap_after": after, "gap_closure": gc,
+                      "m_before": m_before.tolist(), "m_after": m_after.tolist(),
+                      "sigma": "diagonal of the analysis Sigma, before and after"})  # fmt: skip
+        theta, effects = _final_model(res, setup)
+        x = setup.space.from_unit(theta)
+        block["theta"] = {p.name: float(v) for p, v in zip(setup.space, x, strict=True)}
+        block["effects"] = effects
+        if res["decision"] == "named":
+            block["confirmed"] = bool(_overall(after) <= _overall(before))
+        else:
+            block["confirmed"] = None
+    res["confirmation"] = block
+    _write_json(path, res)
+    return res
+
+
+def _overall(gap: dict) -> float:
+    """The excess discrepancy D over every held-out entry of a :func:`heldout_gap` result."""
+    return float(gap["all"]["overall"]["D"])
+
+
+def run_all(setup_path, measured_dir, out, root: Path | None = None, design_out=None, log=None) -> dict:
+    """Every step in order (``tabletdem discrepancy``); resumes from the files in ``out``.
+    ``design_out``: where the base-model design runs are (default ``out``; data sets analysed
+    with one set-up can share them)."""
+    setup, analysis = load_setup(setup_path, root)
+    out = Path(out)
+    design_out = out if design_out is None else Path(design_out)
+    _measured(measured_dir)  # a bad data set fails before any DEM run
+    for i in range(setup.n_design):
+        design_point(setup, design_out, i, log)
+    baseline(setup, design_out, measured_dir, analysis, out)
+    for name in probe_names(setup):
+        probe_point(setup, probe_dir(setup, design_out, out), name, log)
+    analyse(setup, design_out, measured_dir, analysis, out)
+    for name in confirm_names(setup):
+        confirm_point(setup, out, name, log)
+    return verdict(setup, measured_dir, analysis, out, design_out)

@@ -1,0 +1,40 @@
+# Micro discrepancy set-up (the CI test tests/calibration/test_discrepancy_dem.py): 4 granules,
+# one branch tablet, three candidate effects, probes shared by every data set at the design centre.
+#
+# Base model: the PGS reference template at the calibration scale of config/config.yaml, with
+# every candidate effect off (calibration/effects.py): no die-wall friction, no rolling
+# friction, elastic unloading (plasticity ratio 0), no surface energy, one bond strength.
+# Calibrated theta: the shear modulus (log) and the EEPA pull-off force (the adhesion that holds
+# the granules of a tablet together).  Records every 10 us so the unloading curve is resolved.
+model:
+  template: data/reference/templates/pgs.yaml
+  overrides:
+    particles.outer_size: 1.2e-4
+    particles.primary_radius: 2.5e-5
+    particles.random.count: 4
+    particles.random.cylinder_radius: 2.5e-4
+    particles.random.z_max: 6.5e-4
+    press.tooling.diameter: 5.0e-4
+    press.tooling.die_height: 8.0e-4
+    press.compaction.branch_pressures: [0.05 MPa]
+    press.rest.time: 2.0e-4
+    press.hardness.plate_speed: 0.05
+    press.record_interval: 1.0e-5
+  parameters:
+    - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
+       target: species.pgs.shear_modulus, description: particle shear modulus}
+    - {name: pull_off_force, low: -4.5e-5, high: -1.0e-5, units: N, scale: linear,
+       target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
+  n_design: 5
+  seed: 7
+  reference_seeds: 2
+  effects: [wall_friction, rolling_resistance, plasticity]
+  probe_at: centre
+analysis:
+  # S1 starts at 3 % of the peak pressure (below it the DEM bed is not loaded throughout); the
+  # loading and unloading grids stop below the peak (a run overshoots its target by a few %)
+  layout:
+    loading_segments: {S1: [0.03, 0.1], S2: [0.1, 0.4], S3: [0.4, 0.95]}
+    unloading_range: [0.05, 0.9]
+  bootstrap: {B: 200}
+seed: 4

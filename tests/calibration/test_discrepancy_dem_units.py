@@ -1,0 +1,206 @@
+"""The DEM side of the discrepancy workflow without DEM runs: the effect switches
+(calibration.effects), a press run's curves (calibration.run_curves) on a constructed run file,
+the synthetic measurement noise (calibration.synthesize.add_noise), the set-up validation
+(calibration.discrepancy_runs) and the DEM-backed model's algebra (calibration.dem_model) on
+constructed run curves with a known linear effect."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy.special import gamma
+
+from calibration.dem_config import point_config, read_value
+from calibration.dem_model import DEMModel
+from calibration.discrepancy.observations import Layout
+from calibration.discrepancy_runs import DiscrepancySetup, parse_probe, probe_names
+from calibration.effects import effect_values, off_values, parse_effects, weibull_modulus_for_cv
+from calibration.parameters import ParameterSpace
+from calibration.run_curves import run_curves
+from calibration.synthesize import REALISTIC_NOISE, add_noise, curveset_of
+from dem.press.dataset import press_dataset, write_press_run
+from dem.press.records import STAGES
+
+ROOT = Path(__file__).resolve().parents[2]
+TEMPLATE = ROOT / "data/reference/templates/pgs.yaml"
+
+
+# --------------------------------------------------------------------------- effects
+@pytest.mark.parametrize("cv", [0.05, 0.2, 0.4, 0.8])
+def test_weibull_modulus_gives_the_asked_coefficient_of_variation(cv):
+    m = weibull_modulus_for_cv(cv)
+    got = math.sqrt(gamma(1 + 2 / m) / gamma(1 + 1 / m) ** 2 - 1)
+    assert got == pytest.approx(cv, rel=1e-8)
+    # independent check by sampling the Weibull law of that modulus
+    x = np.random.default_rng(1).weibull(m, 200_000)
+    assert x.std() / x.mean() == pytest.approx(cv, rel=0.02)
+
+
+def test_effect_switches_set_the_template_fields():
+    on = effect_values({"wall_friction": 0.4, "plasticity": 0.6})
+    cfg = point_config(yaml.safe_load(TEMPLATE.read_text()), {**off_values(), **on})
+    assert read_value(cfg, "press.tooling.die_interactions.*.static_friction") == 0.4
+    assert read_value(cfg, "species.pgs.interaction.plasticity_ratio") == 0.6
+    assert read_value(cfg, "species.pgs.interaction.rolling_friction") == 0.0  # off, not the template's 0.208
+    assert read_value(cfg, "species.pgs.interaction.surface_energy") == 0.0
+    assert read_value(cfg, "press.tooling.interactions.*.static_friction") == 0.3  # the punches keep theirs
+    assert "weibull_modulus" not in cfg["particles"][0]["bonds"]
+    cfg = point_config(cfg, effect_values({"bond_strength_scatter": 0.3}))
+    assert cfg["particles"][0]["bonds"]["weibull_modulus"] == pytest.approx(weibull_modulus_for_cv(0.3))
+
+
+def test_effect_errors_name_the_effect_and_the_range():
+    with pytest.raises(ValueError, match=r"wall_friction.*\[0, 0.8\]"):
+        effect_values({"wall_friction": 1.5})
+    with pytest.raises(ValueError, match="unknown effect 'friction'.*wall_friction"):
+        parse_effects(["friction=0.2"])
+    with pytest.raises(ValueError, match="expected NAME=VALUE"):
+        parse_effects(["plasticity"])
+    with pytest.raises(ValueError, match="untestable"):
+        effect_values({"rate": 0.0})
+    assert parse_effects(["plasticity=0.5", "adhesion=0.1"]) == {"plasticity": 0.5, "adhesion": 0.1}
+
+
+# --------------------------------------------------------------------------- run curves
+AREA = math.pi * (1.0e-3) ** 2 / 4
+H0, P_MAX = 1.0e-3, 1.0e5
+
+
+def _rows():
+    rows, t = [], 0.0
+
+    def add(stage, p, vol, ratio=1.0):
+        nonlocal t
+        t += 1e-5
+        rows.append({"time": t, "stage": STAGES.index(stage), "upper_punch_force": p * AREA,
+                     "upper_punch_pressure": p, "lower_punch_pressure": ratio * p,
+                     "lower_punch_force": ratio * p * AREA,
+                     "tablet_volume": vol, "thickness": vol / AREA, "solid_fraction": 0.3,
+                     "intact_bonds": 10})  # fmt: skip
+
+    add("fill", 0.0, AREA * 2 * H0)
+    add("compaction", 0.0, AREA * 1.1 * H0)  # not yet touching
+    for k in range(1, 31):
+        p = P_MAX * (k / 30) ** 2
+        if k == 12:
+            p *= 0.6  # a rearrangement drop, left out of the envelope
+        add("compaction", p, AREA * H0 * (1 - 0.4 * math.sqrt(P_MAX * (k / 30) ** 2 / P_MAX)), ratio=0.8)
+    for k in range(1, 11):  # unloading: elastic recovery of 2 % of V0, one record repeats its pressure
+        p = P_MAX * (1 - k / 10) if k != 5 else P_MAX * 0.6
+        add("unloading", p, AREA * H0 * (0.6 + 0.02 * (1 - p / P_MAX)))
+    return rows
+
+
+@pytest.fixture(scope="module")
+def run_ds(tmp_path_factory):
+    root = tmp_path_factory.mktemp("run")
+    res = {"max_pressure": P_MAX, "tensile_strength": 5e4, "hardness": 0.1, "min_thickness": 0.6 * H0}
+    branch = {"max_pressure": 4e4, "tensile_strength": 2e4, "hardness": 0.04, "min_thickness": 0.7 * H0}
+    progress = {"rows": _rows(), "results": res, "warnings": [], "branches": {"40000": branch}}
+    ds = press_dataset(progress, {"shear_modulus": (1e7, "Pa")}, {"seed": 1})
+    (root / "work").mkdir()
+    write_press_run(root / "run.nc", ds, root / "work")
+    import xarray as xr
+
+    with xr.open_dataset(root / "run.nc") as d:
+        return d.load()
+
+
+def test_run_curves_loading_envelope_transmission_and_unloading(run_ds):
+    c = run_curves(run_ds)
+    pu, pl, v = c["loading"]
+    assert np.all(np.diff(pu) > 0) and len(pu) == 29  # 30 loaded records, the drop left out
+    np.testing.assert_allclose(pl / pu, 0.8)
+    v0 = 1 - 0.4 * math.sqrt((1 / 30) ** 2)  # V0 / (A H0) at the first loaded record
+    np.testing.assert_allclose(v, (v0 - (1 - 0.4 * np.sqrt(pu / P_MAX))) / v0, atol=1e-12)
+    up, uv = c["unloading"]
+    assert up[0] == pytest.approx(P_MAX)  # starts at the peak (the last compaction record)
+    assert np.all(np.diff(up) < 0)  # strictly falling: the repeated pressure is left out
+    np.testing.assert_allclose(uv, (v0 - (0.6 + 0.02 * (1 - up / P_MAX))) / v0, atol=1e-12)
+    np.testing.assert_allclose(c["strength"][0], [4e4, P_MAX])
+    np.testing.assert_allclose(c["strength"][1], [2e4, 5e4])
+
+
+def test_noise_level_zero_is_exact_and_the_noise_has_its_stated_size(run_ds):
+    c = run_curves(run_ds)
+    exact = add_noise(c, 0.0, np.random.default_rng(0))
+    for a, b in zip(exact["loading"], c["loading"], strict=True):
+        np.testing.assert_array_equal(a, b)
+    gains, strength = [], []
+    rng = np.random.default_rng(3)
+    for _ in range(400):
+        n = add_noise(c, 1.0, rng)
+        up, _ = n["unloading"]
+        assert np.all(np.diff(up) < 0) and np.all(up > 0)
+        assert np.all(np.diff(n["loading"][0]) > 0) and np.all(n["loading"][0] > 0)
+        gains.append(n["strength"][0][1] / P_MAX - 1.0)  # the strength pressures carry the gain only
+        strength.append(n["strength"][1][1] / 5e4 - 1.0)
+    assert np.std(gains) == pytest.approx(REALISTIC_NOISE["pressure_gain"], rel=0.15)
+    assert np.std(strength) == pytest.approx(REALISTIC_NOISE["strength_cv"], rel=0.15)
+
+
+# --------------------------------------------------------------------------- set-up
+SPACE = [{"name": "shear_modulus", "low": 6e6, "high": 2.5e7, "units": "Pa", "scale": "log",
+          "target": "species.pgs.shear_modulus"}]  # fmt: skip
+
+
+def test_setup_errors_name_the_key_and_range():
+    base = {"template": str(TEMPLATE), "parameters": SPACE}
+    DiscrepancySetup.from_dict(base)
+    for bad, match in (({"n_design": 1}, r"n_design.*\[3, 200\]"), ({"effects": ["rate"]}, "effects.*rate"),
+                       ({"probe": {"plasticity": 2.0}}, r"probe.plasticity.*\(0, 0.9\]"),
+                       ({"probe_at": "middle"}, "probe_at"), ({"colour": 1}, "'colour' is not a key"),
+                       ({"probe_seeds": 5}, "probe_seeds")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            DiscrepancySetup.from_dict({**base, **bad}, where="x.yaml")
+    with pytest.raises(ValueError, match="template.*names no file"):
+        DiscrepancySetup.from_dict({**base, "template": "nope.yaml"})
+
+
+def test_probe_names_cover_every_seed_of_variance_effects():
+    s = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 3,
+                                    "probe_seeds": 2,
+                                    "effects": ["wall_friction", "bond_strength_scatter"]})  # fmt: skip
+    names = probe_names(s)
+    scatter = [f"bond_strength_scatter_s{k}" for k in (1, 2, 3)]
+    assert names == ["ref_s1", "ref_s2", "ref_s3", "wall_friction_s1", "wall_friction_s2", *scatter]
+    assert [parse_probe(n) for n in names[:1] + names[-1:]] == [(None, 1), ("bond_strength_scatter", 3)]
+
+
+# --------------------------------------------------------------------------- DEM model algebra
+def _curves(theta: float, phi: float, seed: int) -> dict:
+    """Constructed run curves: C = (0.3 + 0.1 theta) sqrt(p / P) + 0.01 seed offset; the effect
+    lowers the transmission ratio by 0.2 phi; strength 1e4 (1 + theta) at two levels."""
+    p = np.linspace(1e3, 1.05 * P_MAX, 80)
+    c = (0.3 + 0.1 * theta) * np.sqrt(p / P_MAX) + 0.01 * seed
+    up = p[::-1]
+    uc = c[-1] - 0.01 * (1 - up / up[0])
+    s = 1e4 * (1 + theta) * (1 + 0.05 * seed) * np.ones(2)
+    return {"loading": (p, (1 - 0.2 * phi) * p, c), "unloading": (up, uc),
+            "strength": (np.array([4e4, P_MAX]), s)}
+
+
+def test_dem_model_reproduces_a_linear_effect_and_carries_the_seed_scatter():
+    space = ParameterSpace.from_dict([{"name": "a", "low": 0.0, "high": 1.0, "units": "1", "scale": "linear",
+                                       "target": "seed"}])  # fmt: skip
+    U = np.linspace(0, 1, 7)[:, None]
+    design = [_curves(u, 0.0, 0) for u in U[:, 0]]
+    refs = [_curves(0.5, 0.0, k) for k in (-1, 0, 1)]
+    probes = {"wall_friction": [_curves(0.5, 0.3, k) for k in (-1, 0, 1)]}
+    model = DEMModel(space, U, design, refs, probes, {"wall_friction": 0.3}, np.array([0.5]))
+    cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
+    layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in (-1, 0, 1)]), cfg)
+    truth = layout.mean_vector(curveset_of([_curves(0.4, 0.2, 0)]))
+    got = model.predict(np.array([0.4]), {"wall_friction": 0.2}, layout)
+    ratio = layout.observable == "transmission_ratio"
+    np.testing.assert_allclose(got[ratio], truth[ratio], atol=1e-9)  # the fingerprint is exact here
+    loading = layout.observable == "loading_volume_reduction"
+    np.testing.assert_allclose(got[loading], truth[loading], atol=2e-3)  # the Kriging model of the design
+    cov = np.diag(model.model_covariance(np.array([0.4]), layout))
+    # the seed offsets 0.01 seed (seeds -1, 0, 1) give a loading variance of 1e-4 per entry
+    assert np.all(cov[loading] >= 0.9e-4)
+    assert np.all(cov[loading] <= 1.5e-4)
