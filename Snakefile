@@ -17,6 +17,8 @@ include: "workflow/rules/dem.smk"
 include: "workflow/rules/surrogate.smk"
 include: "workflow/rules/optimise.smk"
 include: "workflow/rules/verify.smk"
+include: "workflow/rules/studies_common.smk"
+include: "workflow/rules/studies.smk"
 include: "workflow/rules/collect.smk"
 include: "workflow/rules/report.smk"
 

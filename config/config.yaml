@@ -61,3 +61,14 @@ materials:
          target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
       - {name: plasticity_ratio, low: 0.75, high: 0.92, units: "1", scale: linear,
          target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}
+# The source study's three studies and six findings (issue #7; workflow/rules/studies.smk) at the
+# chosen parameters of pgs and mcc (the PGS-MCC pair and the bonds, not calibrated here, keep the
+# blend template's values): 1 mixture + 4 primary shapes + 4 cluster shapes, 2 seeds each = 18
+# press runs of 150-550 primaries (granules of 25 um primaries in a 0.6 mm die, one tablet at
+# the template's 0.125 MPa, no ejection/rest, the hardness test straight from the die). This
+# scale cannot resolve small differences (two replicates, a few granules): 'inconclusive' rows
+# are expected, and config/paper.yaml is the real test. Every other key: the schema's defaults.
+studies:
+  enabled: true
+  seeds: [1, 2]
+  findings: {alpha: 0.05, equivalence_margin: 0.2, broken_fraction: 0.1}

@@ -60,3 +60,19 @@ materials:
          target: "interactions[pgs,mcc].static_friction", description: PGS-MCC sliding friction}
       - {name: bond_critical_normal_stress, low: 1.0e+3, high: 1.0e+4, units: Pa, scale: log,
          target: particles.bonds.critical_normal_stress, description: granule bond tensile strength (both)}
+# The source study's studies at full size (issue #7): the templates' scale (22 um primaries in
+# 0.15 mm granules, a 1.2 mm die, 20 granules; the special-primary study 12 granules of
+# multisphere bodies), ejection and rest before the hardness test, five replicate seeds:
+# 45 press runs of ~3,000 primaries (~5-10 min each on one core, about 5 core-hours). The F6
+# equivalence margin is fixed here, before the runs.
+studies:
+  enabled: true
+  seeds: [1, 2, 3, 4, 5]
+  eject: true
+  scale: {die_diameter: 1.2e-3, die_height: 1.4e-3, fill_height: 1.3e-3, outer_size: 1.5e-4,
+          primary_radius: 2.2e-5, target_solid_fraction: 0.45}
+  press: {"press.compaction.branch_pressures": [], "press.record_interval": 5.0e-5}
+  mixture: {granules: 20, pgs_fraction: 0.5}
+  particles: {granules: 12}
+  clusters: {granules: 20}
+  findings: {alpha: 0.05, equivalence_margin: 0.2, broken_fraction: 0.1}

@@ -30,3 +30,13 @@ materials:
          target: species.pgs.shear_modulus, description: particle shear modulus}
       - {name: pull_off_force, low: -4.5e-5, high: -1.0e-5, units: N, scale: linear,
          target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
+# Studies (issue #7) at the smallest scale that runs them end to end: one seed, 100-300
+# primaries a run (the mixture's MCC and pair values are the blend template's: tiny calibrates
+# pgs only). It exercises the pipeline; its findings mean nothing.
+studies:
+  seeds: [1]
+  scale: {die_diameter: 5.0e-4, die_height: 7.0e-4, fill_height: 6.5e-4, outer_size: 1.0e-4,
+          primary_radius: 2.5e-5}
+  mixture: {granules: 4}
+  particles: {granules: 2}
+  clusters: {granules: 3}

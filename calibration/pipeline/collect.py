@@ -82,9 +82,12 @@ def check_cf(ds: xr.Dataset) -> None:
                 raise ValueError(f"variable {k!r} lacks {missing}")
 
 
-def collect_dataset(parts: dict, config: dict, provenance: dict) -> xr.Dataset:
+def collect_dataset(
+    parts: dict, config: dict, provenance: dict, studies: xr.Dataset | None = None
+) -> xr.Dataset:
     """``parts = {material: (design, responses, surrogate, optimised, verification)}`` (open
-    datasets) -> the calibration dataset with CF and provenance attributes."""
+    datasets) -> the calibration dataset with CF and provenance attributes; ``studies``: the
+    study variables and findings (calibration.studies, prefixed ``study_``/``finding_``)."""
     per = []
     for name, stages in parts.items():
         space = parameter_space(config["materials"][name])
@@ -132,6 +135,10 @@ def collect_dataset(parts: dict, config: dict, provenance: dict) -> xr.Dataset:
         "materials": " ".join(parts),
         "compromise_rule": COMPROMISE_RULE,
     }
+    if studies is not None:
+        ds = xr.merge([ds, studies.drop_attrs() if hasattr(studies, "drop_attrs") else studies],
+                      combine_attrs="override")  # fmt: skip
+        ds.attrs["study_failed_runs"] = studies.attrs.get("failed_runs", "[]")
     for var in ("tensile_strength", "volume_reduction"):
         ds.attrs[f"{var}_surrogate_quality"] = "; ".join(
             f"{m}: {q}" for m, q in zip(ds["material"].values, ds[f"{var}_quality"].values, strict=True)

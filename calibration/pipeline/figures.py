@@ -218,4 +218,8 @@ def summary_text(ds: xr.Dataset) -> str:
                 f"**Warning**: the verification run did not finish: {m['verification_message'].values}",
             ]
         out.append("")
+    if "finding_finding" in ds:  # the source study's findings (calibration.studies)
+        from calibration.studies.findings import findings_markdown
+
+        out.append(findings_markdown(ds))
     return "\n".join(out)

@@ -54,7 +54,12 @@ def config_of(name: str) -> dict:
 def expected_jobs(cfg: dict) -> dict:
     m = len(cfg["materials"])
     n = cfg["design"]["n_train"] + cfg["design"]["n_test"]
-    return {
+    studies = _validate(dict(cfg))["studies"]
+    cases = 1 + len(studies["particles"]["order"]) + len(studies["clusters"]["shapes"])
+    study_jobs = (
+        {"run_study_case": cases * len(studies["seeds"]), "study_findings": 1} if studies["enabled"] else {}
+    )
+    return study_jobs | {
         "sample_design": m,
         "run_dem": m * n,
         "gather_responses": m,
@@ -256,6 +261,28 @@ def test_tiny_config_end_to_end_dataset(tiny_run):
     for figure in ("curves", "pareto", "surrogate_validation", "sensitivity"):
         assert (work / "results" / "report" / "pgs" / f"{figure}.png").stat().st_size > 1000
     assert "## pgs" in (work / "results" / "report" / "summary.md").read_text()
+
+
+@pytest.mark.workflow
+def test_tiny_config_end_to_end_studies(tiny_run):
+    """The studies (issue #7) ran at the tiny scale: their variables and the findings table are
+    in the dataset, the table and the figures in the report."""
+    import xarray as xr
+
+    work, _, _ = tiny_run
+    with xr.open_dataset(work / "results" / "dataset.nc") as ds:
+        assert ds.sizes["study_run"] == 9
+        assert set(ds["study_name"].values) == {"mixture", "particles", "clusters"}
+        assert ds["study_hardness"].attrs["units"] == "N"
+        assert ds["study_compaction_coordination_number"].dims == ("study_run", "study_record")
+        findings = set(ds["finding_finding"].values)
+        assert {"F1", "F2", "F3", "F4", "F5", "F6"} <= findings, findings
+        assert set(ds["finding_agrees"].values) <= {"yes", "no", "inconclusive"}
+    table = (work / "results" / "report" / "studies" / "findings.md").read_text()
+    assert table.count("| F") >= 6
+    assert "## Findings" in (work / "results" / "report" / "summary.md").read_text()
+    for figure in ("micromechanics", "hardness", "crack_paths"):
+        assert (work / "results" / "report" / "studies" / f"{figure}.png").stat().st_size > 1000
 
 
 @pytest.mark.workflow

@@ -61,8 +61,9 @@ def get_runs(wildcards):
 
 
 def get_final_outputs():
-    """The final targets: the dataset, the figures of every material, the summary."""
+    """The final targets: the dataset, the figures of every material, the summary, the studies."""
     return (
         ["results/dataset.nc", "results/report/summary.md"]
         + expand("results/report/{material}/{figure}.png", material=MATERIALS, figure=FIGURES)
+        + get_study_outputs()
     )

@@ -177,6 +177,121 @@ properties:
         minimum: 50
         description: Resolution of the PNG figures.
         default: 110
+  studies:
+    type: object
+    description: >
+      The source study's three studies run at the calibrated parameters and its six findings
+      decided from the runs (calibration/studies, workflow/rules/studies.smk, issue #7): a PGS +
+      MCC mixture, special-shaped primaries, special-shaped clusters. Each case is one press run
+      per seed (fill, compaction to press.compaction.target_pressure, unloading, diametrical
+      compression); small scales cannot resolve small differences.
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled:
+        type: boolean
+        description: Run the studies as part of the default target (rule all) and collect them into the dataset.
+        default: true
+      seeds:
+        type: array
+        description: Replicate seeds; every case runs once per seed (the intervals and tests are over them).
+        items: {type: integer, minimum: 0}
+        minItems: 1
+        default: [1, 2]
+      template:
+        type: object
+        description: >
+          Run-config templates per study; null takes the calibrated material's template
+          (materials.<m>.template) or data/reference/templates/<m>.yaml (the mixture: blend).
+        additionalProperties: false
+        default: {}
+        properties:
+          mixture: {type: [string, "null"], description: Template of the mixture (two species and their pair)., default: data/reference/templates/blend.yaml}
+          particles: {type: [string, "null"], description: Template of the special-particles study., default: null}
+          clusters: {type: [string, "null"], description: Template of the special-clusters study., default: null}
+      eject:
+        type: boolean
+        description: >
+          Eject the tablet and let it rest before the hardness test (false: from the die straight
+          onto the plates, an instantaneous ejection, to save run time at small scales).
+        default: false
+      frame_every:
+        type: integer
+        minimum: 1
+        description: Force samples of the hardness test between frames of the strong network (arches, lost contacts).
+        default: 1
+      scale:
+        type: object
+        description: Geometry of every study run (SI).
+        additionalProperties: false
+        default: {}
+        properties:
+          die_diameter: {type: number, exclusiveMinimum: 0, description: "Die diameter [m].", default: 6.0e-4}
+          die_height: {type: number, exclusiveMinimum: 0, description: "Die height [m].", default: 9.0e-4}
+          fill_height: {type: number, exclusiveMinimum: 0, description: "Height of the random granule placement [m].", default: 8.0e-4}
+          outer_size: {type: number, exclusiveMinimum: 0, description: "Granule radius [m]; other outer shapes have the same volume.", default: 1.2e-4}
+          primary_radius: {type: number, exclusiveMinimum: 0, description: "Primary radius [m]; multisphere primaries have the volume of this sphere.", default: 2.5e-5}
+          target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: "Solid fraction of the sphere-primary granules [1].", default: 0.45}
+      press:
+        type: object
+        description: Overrides of the press block of every study run (calibration.dem_config paths, SI values).
+        default: {"press.compaction.branch_pressures": [], "press.fill.energy_ratio": 0.01, "press.record_interval": 5.0e-5, "press.hardness.plate_speed": 0.05}
+      mixture:
+        type: object
+        description: Study 1, PGS and MCC granules mixed in one die.
+        additionalProperties: false
+        default: {}
+        properties:
+          granules: {type: integer, minimum: 2, description: Granules in the die., default: 6}
+          pgs_fraction: {type: number, minimum: 0, maximum: 1, description: Number fraction of PGS granules., default: 0.5}
+          overrides: {type: object, description: Further overrides of this study's configs., default: {}}
+      particles:
+        type: object
+        description: Study 2, granules of multisphere primaries (quad, triple, dual, spheroid).
+        additionalProperties: false
+        default: {}
+        properties:
+          material: {type: string, description: Material (species of its template)., default: pgs}
+          granules: {type: integer, minimum: 1, description: Granules in the die., default: 3}
+          order: {type: array, items: {type: string, enum: [quad, triple, dual, spheroid]}, description: The study's hardness order (F5) and the cases run., default: [quad, triple, dual, spheroid]}
+          overlap_ratio: {type: number, minimum: 0, maximum: 0.9, description: Overlap / diameter of the members of quad / triple / dual., default: 0.3}
+          spheroid_aspect: {type: number, minimum: 1, description: Aspect ratio of the 5-sphere prolate spheroid., default: 2.0}
+          target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: Union-volume solid fraction of the granules., default: 0.4}
+          overrides: {type: object, description: Further overrides of this study's configs., default: {"numerics.max_overlap_fraction": 0.7}}
+      clusters:
+        type: object
+        description: Study 3, granules of sphere primaries with these outer shapes (equal volume).
+        additionalProperties: false
+        default: {}
+        properties:
+          material: {type: string, description: Material (species of its template)., default: pgs}
+          granules: {type: integer, minimum: 1, description: Granules in the die., default: 5}
+          shapes: {type: array, items: {type: string, enum: [sphere, cylinder, cube, rhombohedron]}, description: Outer shapes run (F6)., default: [sphere, cylinder, cube, rhombohedron]}
+          overrides: {type: object, description: Further overrides of this study's configs., default: {}}
+      findings:
+        type: object
+        description: Settings of the finding statistics (calibration/studies/findings.py), fixed before the runs.
+        additionalProperties: false
+        default: {}
+        properties:
+          alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Significance level of F5 and F6., default: 0.05}
+          equivalence_margin: {type: number, exclusiveMinimum: 0, description: "F6 TOST margin, fraction of the pooled mean hardness.", default: 0.2}
+          broken_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: F2 fraction of a species' bonds broken., default: 0.1}
+          stage_smoothing_window: {type: integer, minimum: 1, description: F1 running-mean window of the stage detection (odd)., default: 11}
+          stage_reference:
+            type: object
+            description: "F1, the study's schedule [s]: loading start, end of rearrangement, end of breakage, end of loading."
+            additionalProperties: false
+            default: {}
+            properties:
+              start: {type: number, description: "[s]", default: 0.02}
+              rearrangement_end: {type: number, description: "[s]", default: 0.03}
+              breakage_end: {type: number, description: "[s]", default: 0.06}
+              loading_end: {type: number, description: "[s]", default: 0.075}
+          stage_tolerance: {type: number, minimum: 0, description: F1 largest difference of a boundary (fraction of loading) that agrees., default: 0.15}
+          arch_symmetry_min: {type: number, minimum: 0, maximum: 1, description: F4 arch symmetry that counts as symmetric., default: 0.8}
+          first_break_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, description: F4 fraction of the test's breaks that are the first., default: 0.1}
+          crack_band: {type: number, exclusiveMinimum: 0, maximum: 1, description: "F4 half width of the loading-diameter band / R.", default: 0.2}
   materials:
     type: object
     description: >

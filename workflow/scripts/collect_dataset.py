@@ -18,6 +18,10 @@ for k, material in enumerate(sm.params.materials):
     for stage in stages:
         with xr.open_dataset(sm.input[stage][k]) as ds:
             parts[material].append(ds.load())
-dataset = collect_dataset(parts, sm.config, provenance(sm.params.root))
+studies = None
+if sm.input.studies:  # the study variables and findings (workflow/rules/studies.smk)
+    with xr.open_dataset(sm.input.studies[0]) as ds:
+        studies = ds.load()
+dataset = collect_dataset(parts, sm.config, provenance(sm.params.root), studies)
 write_netcdf(dataset, sm.output.dataset)
 print(dataset)

@@ -1,0 +1,445 @@
+"""The six findings of the source study computed from the study runs (issue #7), and the
+study variables for the collected dataset.
+
+Each finding is one or more table rows: ``finding``, ``statistic``, ``value`` with its
+``low``/``high`` interval (95 % Student-t over the replicate seeds unless stated), the study's
+claim and ``agrees`` (``yes``, ``no`` or ``inconclusive``: the sign agrees but the interval
+includes the null, or too few replicates for an interval).  The statistics are in
+:mod:`.statistics`; what each row measures is in its ``statistic`` text and in
+docs of :func:`findings_table`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from dem.analysis.compaction_stages import compaction_stages
+
+from . import statistics as st
+from .cases import STUDIES
+
+__all__ = ["findings_table", "run_metrics", "study_dataset"]
+
+COMPACTION = 1  # stage index of compaction in dem.press.records.STAGES
+
+
+def _compaction(ds):
+    m = ds["stage"].values == COMPACTION
+    return {k: ds[k].values[m] for k in ds.data_vars if ds[k].dims == ("record",)}
+
+
+def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
+    """Per-run scalars the findings use (NaN where a run cannot give one)."""
+    f = settings["findings"]
+    c = _compaction(ds)
+    t, p = c["time"], c["upper_punch_pressure"]
+    out = {
+        "hardness": float(ds["hardness"]),
+        "tensile_strength": float(ds["tensile_strength"]),
+        "max_pressure": float(np.max(p)) if p.size else math.nan,
+        "n_particles": float(ds.sizes["particle"]),
+        "n_bonds": float(ds["n_bonds"]),
+        "wall_time": float(ds["wall_time"]),
+    }
+    t0, nb = float(ds["compaction_start_time"]), c["intact_bonds"]
+    try:
+        sg = compaction_stages(
+            t,
+            p,
+            c["solid_fraction"],
+            nb if nb.size and nb[0] > 0 else None,
+            smoothing_window=int(f["stage_smoothing_window"]),
+        )
+        fr = st.stage_fractions(t0, sg.rearrangement_end_time, sg.breakage_end_time, sg.loading_end_time)
+        out.update(
+            stage_b1=fr["b1"],
+            stage_b2=fr["b2"],
+            stages_ordered=float(fr["ordered"]),
+            rearrangement_end_time=sg.rearrangement_end_time - t0,
+            breakage_end_time=sg.breakage_end_time - t0,
+            loading_end_time=sg.loading_end_time - t0,
+        )
+    except ValueError:
+        out.update(
+            stage_b1=math.nan,
+            stage_b2=math.nan,
+            stages_ordered=math.nan,
+            rearrangement_end_time=math.nan,
+            breakage_end_time=math.nan,
+            loading_end_time=math.nan,
+        )
+    for pair in ds["bond_pair"].values.astype(str):
+        name = pair.split("-")[0] if pair.split("-")[0] == pair.split("-")[1] else pair
+        sel = ds["break_pair"].values.astype(str) == pair
+        n0 = int(ds["bonds_at_compaction_start"].sel(bond_pair=pair))
+        t10 = st.time_at_broken_fraction(ds["break_time"].values[sel], n0, f["broken_fraction"], t0)
+        out[f"t_broken_{name}"] = t10 - t0
+        out[f"p_broken_{name}"] = float(np.interp(t10, t, p)) if np.isfinite(t10) and t.size else math.nan
+    loaded = np.flatnonzero(p > 0.01 * p.max()) if p.size and p.max() > 0 else np.zeros(0, int)
+    fz = c["strong_fabric_zz"]
+    out["fabric_start"] = float(fz[loaded[0]]) if loaded.size else math.nan
+    out["fabric_peak"] = float(fz[int(np.argmax(p))]) if p.size else math.nan
+    # hardness test: frames up to the largest plate force
+    ff, ft = ds["frame_force"].values, ds["frame_time"].values
+    if ff.size >= 2:
+        k = int(np.argmax(ff))
+        frames = slice(0, k + 1)
+        kap, sym = ds["frame_curvature"].values[frames], ds["frame_symmetry"].values[frames]
+        ok = np.isfinite(kap)
+        out["arch_symmetry"] = float(np.nanmean(sym))
+        out["curvature_growth"] = (
+            float(np.polyfit(ft[frames][ok], kap[ok], 1)[0] * (ft[k] - ft[0]) / np.nanmean(kap))
+            if ok.sum() >= 3
+            else math.nan
+        )
+    else:
+        out["arch_symmetry"] = out["curvature_growth"] = math.nan
+    radius = float(ds["tablet_radius"])
+    if ds.sizes.get("test_break", 0) >= 3:
+        pts, tt, source = ds["test_break_yz"].values, ds["test_break_time"].values, 1.0
+    else:
+        pts, tt, source = ds["lost_yz"].values, ds["lost_time"].values, 0.0
+    cm = st.crack_metrics(pts, tt, radius, f["first_break_fraction"], f["crack_band"])
+    out.update(
+        crack_first_distance=cm["first_distance"],
+        crack_alignment=cm["alignment"],
+        crack_band_fraction=cm["band_fraction"],
+        crack_from_bonds=source,
+    )
+    return out
+
+
+def _interval(values):
+    return st.mean_interval(values)
+
+
+def _verdict(mean, low, high, positive: bool = True) -> str:
+    if not np.isfinite(mean):
+        return "inconclusive"
+    good = mean > 0 if positive else mean < 0
+    if not good:
+        return "no" if not np.isfinite(low) or (high < 0 if positive else low > 0) else "inconclusive"
+    if not np.isfinite(low):
+        return "inconclusive"
+    return "yes" if (low > 0 if positive else high < 0) else "inconclusive"
+
+
+def _row(finding, statistic, values, claim, agrees=None, positive=True, detail=""):
+    m, lo, hi = _interval(values)
+    return {
+        "finding": finding,
+        "statistic": statistic,
+        "value": m,
+        "low": lo,
+        "high": hi,
+        "claim": claim,
+        "agrees": agrees if agrees is not None else _verdict(m, lo, hi, positive),
+        "n": int(np.sum(np.isfinite(np.asarray(values, float)))),
+        "detail": detail,
+    }
+
+
+def findings_table(metrics: dict, settings: dict) -> list[dict]:
+    """Rows of the findings table from ``metrics = {(study, case, seed): run_metrics}``.
+
+    F1: stage boundaries b1, b2 as fractions of the loading window (compaction start to the
+    pressure peak), :func:`dem.analysis.compaction_stages.compaction_stages` on the bond count;
+    agrees when every run has three non-empty ordered stages and the mean b1, b2 lie within
+    ``stage_tolerance`` of the study's (its boundaries on its loading window).
+    F2: t10(MCC) - t10(PGS) [s], the time after compaction start at which 10 % of the bonds of
+    each species intact at compaction start have broken; agrees: > 0 (interval above 0).
+    F3: <n_z^2> of the strong network at the pressure peak minus at the first loaded record
+    (and the peak value against the isotropic 1/3); agrees: > 0.
+    F4: over every run's hardness test: arch symmetry (> ``arch_symmetry_min``), relative
+    growth of the arch curvature up to the peak force (> 0), median distance of the first breaks
+    from the centre / R (< the uniform-disc value 0.71), alignment of the breaks on the loading
+    diameter (> 0; 0 uniform).  Breaks: bond breaks of the test, or where fewer than 3 bonds
+    broke, the contacts and bonds lost between frames.
+    F5: Jonckheere-Terpstra permutation test of hardness quad > triple > dual > spheroid and
+    Holm-corrected one-sided Welch tests of neighbours; agrees: p < alpha.
+    F6: TOST equivalence of the hardness of the four outer shapes, all pairs, margin
+    ``equivalence_margin`` x pooled mean (set in the config before the runs); agrees: p < alpha.
+    """
+    f = settings["findings"]
+    alpha = f["alpha"]
+
+    def runs(study, case=None):
+        return [v for (s, c, _), v in sorted(metrics.items()) if s == study and (case is None or c == case)]
+
+    rows = []
+    mix = runs("mixture")
+    if mix:
+        ref = f["stage_reference"]
+        span = ref["loading_end"] - ref["start"]
+        rb1, rb2 = (
+            (ref["rearrangement_end"] - ref["start"]) / span,
+            (ref["breakage_end"] - ref["start"]) / span,
+        )
+        b1, b2 = [r["stage_b1"] for r in mix], [r["stage_b2"] for r in mix]
+        ordered = all(r["stages_ordered"] == 1 for r in mix)
+        m1, m2 = (
+            np.nanmean(b1) if np.isfinite(b1).any() else math.nan,
+            np.nanmean(b2) if np.isfinite(b2).any() else math.nan,
+        )
+        near = abs(m1 - rb1) <= f["stage_tolerance"] and abs(m2 - rb2) <= f["stage_tolerance"]
+        verdict = "yes" if ordered and near else "no"
+        claim = f"rearrangement / breakage / elastic-plastic; b1 = {rb1:.2f}, b2 = {rb2:.2f} of loading"
+        rows.append(
+            _row(
+                "F1",
+                "end of rearrangement b1 (fraction of loading window)",
+                b1,
+                claim,
+                verdict,
+                detail=f"three ordered stages in {sum(r['stages_ordered'] == 1 for r in mix)} of "
+                f"{len(mix)} runs",
+            )
+        )
+        rows.append(_row("F1", "end of breakage b2 (fraction of loading window)", b2, claim, verdict))
+        d_t = [r.get("t_broken_mcc", math.nan) - r.get("t_broken_pgs", math.nan) for r in mix]
+        d_p = [r.get("p_broken_mcc", math.nan) - r.get("p_broken_pgs", math.nan) for r in mix]
+        pct = int(round(100 * f["broken_fraction"]))
+        rows.append(
+            _row(
+                "F2",
+                f"t{pct}(MCC) - t{pct}(PGS) [s] after compaction start",
+                d_t,
+                "PGS bonds break before MCC bonds (> 0)",
+                detail="t10 PGS "
+                + ", ".join(f"{r.get('t_broken_pgs', math.nan):.3g}" for r in mix)
+                + " s; MCC "
+                + ", ".join(f"{r.get('t_broken_mcc', math.nan):.3g}" for r in mix)
+                + " s",
+            )
+        )
+        rows.append(
+            _row("F2", f"p{pct}(MCC) - p{pct}(PGS) [Pa]", d_p, "PGS bonds break before MCC bonds (> 0)")
+        )
+        d_f = [r["fabric_peak"] - r["fabric_start"] for r in mix]
+        rows.append(
+            _row(
+                "F3",
+                "<n_z^2> strong network: peak - start of loading",
+                d_f,
+                "strong chains turn parallel to the loading direction (> 0)",
+                detail="at peak " + ", ".join(f"{r['fabric_peak']:.3f}" for r in mix) + " (isotropic 1/3)",
+            )
+        )
+    every = [v for _, v in sorted(metrics.items())]
+    if every:
+        sym = [r["arch_symmetry"] for r in every]
+        m, lo, hi = _interval(sym)
+        v = (
+            "inconclusive"
+            if not np.isfinite(lo)
+            else "yes"
+            if lo > f["arch_symmetry_min"]
+            else "no"
+            if hi < f["arch_symmetry_min"]
+            else "inconclusive"
+        )
+        rows.append(
+            _row(
+                "F4",
+                "arch symmetry 1 - |L+ - L-|/(L+ + L-) before the peak (all runs)",
+                sym,
+                f"two symmetric arches (> {f['arch_symmetry_min']})",
+                v,
+            )
+        )
+        rows.append(
+            _row(
+                "F4",
+                "relative growth of arch curvature up to the peak (all runs)",
+                [r["curvature_growth"] for r in every],
+                "arch curvature grows (> 0)",
+            )
+        )
+        uni = math.sqrt(0.5)
+        dist = [r["crack_first_distance"] - uni for r in every]
+        rows.append(
+            _row(
+                "F4",
+                "median first-break distance from centre / R minus 0.71 (uniform)",
+                dist,
+                "crack starts near the centre (< 0)",
+                positive=False,
+                detail=f"bond breaks in {sum(r['crack_from_bonds'] == 1 for r in every)} of {len(every)} "
+                "runs, else lost contacts",
+            )
+        )
+        rows.append(
+            _row(
+                "F4",
+                f"alignment of breaks on the loading diameter (|y| < {f['crack_band']} R; 0 uniform)",
+                [r["crack_alignment"] for r in every],
+                "crack runs along the loading diameter (> 0)",
+            )
+        )
+    order = settings["particles"]["order"]
+    groups = [[r["hardness"] for r in runs("particles", c)] for c in order]
+    if all(len(g) for g in groups):
+        jt = st.jonckheere_terpstra(groups, seed=0)
+        pw = st.pairwise_one_sided(groups, order)
+        means = ", ".join(f"{c} {np.mean(g) * 1e3:.3g}" for c, g in zip(order, groups, strict=True))
+        rows.append(
+            {
+                "finding": "F5",
+                "statistic": "Jonckheere-Terpstra p, hardness " + " > ".join(order),
+                "value": jt["p"],
+                "low": math.nan,
+                "high": math.nan,
+                "claim": " > ".join(order),
+                "agrees": "yes" if jt["p"] < alpha else "no",
+                "n": sum(len(g) for g in groups),
+                "detail": f"mean hardness [mN]: {means}; J = {jt['J']:g} (null mean {jt['J_mean']:g}); "
+                + "; ".join(f"{r['pair']}: p_Holm {r['p_holm']:.3g}" for r in pw),
+            }
+        )
+    shapes = settings["clusters"]["shapes"]
+    groups = [[r["hardness"] for r in runs("clusters", c)] for c in shapes]
+    if all(len(g) for g in groups):
+        te = st.tost_equivalence(groups, shapes, f["equivalence_margin"], alpha)
+        rows.append(
+            {
+                "finding": "F6",
+                "statistic": f"TOST p (all pairs), margin +-{f['equivalence_margin']:g} x "
+                "pooled mean hardness",
+                "value": te["p"],
+                "low": math.nan,
+                "high": math.nan,
+                "claim": "outer shape has no significant effect (equivalent)",
+                "agrees": "yes" if te["equivalent"] else ("inconclusive" if np.isfinite(te["p"]) else "no"),
+                "n": sum(len(g) for g in groups),
+                "detail": f"margin {te['margin'] * 1e3:.3g} mN; largest |difference| "
+                f"{te['max_abs_difference'] * 1e3:.3g} mN; means [mN]: "
+                + ", ".join(f"{c} {np.mean(g) * 1e3:.3g}" for c, g in zip(shapes, groups, strict=True)),
+            }
+        )
+    return rows
+
+
+TIME_SERIES = (
+    "time",
+    "upper_punch_pressure",
+    "solid_fraction",
+    "coordination_number",
+    "intact_bonds",
+    "force_chains",
+    "fraction_in_force_chains",
+    "strong_fabric_zz",
+)
+
+
+def study_dataset(runs: dict, settings: dict) -> xr.Dataset:
+    """``runs = {(study, case, seed): open run dataset}`` -> the study variables (prefix
+    ``study_``, dimension ``study_run``) and the findings table (dimension ``finding``)."""
+    keys = sorted(runs)
+    metrics = {k: run_metrics(runs[k], settings) for k in keys}
+    rows = findings_table(metrics, settings)
+    label = [f"{s}/{c}/seed{sd}" for s, c, sd in keys]
+    data = {
+        "study_name": (("study_run",), [k[0] for k in keys]),
+        "study_case": (("study_run",), [k[1] for k in keys]),
+        "study_seed": (("study_run",), np.array([k[2] for k in keys], np.int64), {"units": "1"}),
+    }
+    units = {"hardness": "N", "tensile_strength": "Pa", "max_pressure": "Pa", "wall_time": "s"}
+    for name in sorted({n for m in metrics.values() for n in m}):
+        u = units.get(
+            name,
+            "s"
+            if name.startswith("t_broken") or name.endswith("_time")
+            else "Pa"
+            if name.startswith("p_broken")
+            else "1",
+        )
+        data[f"study_{name}"] = (
+            ("study_run",),
+            np.array([metrics[k].get(name, math.nan) for k in keys], float),
+            {"units": u},
+        )
+    n_rec = max(int(np.sum(runs[k]["stage"].values == COMPACTION)) for k in keys)
+    pairs = sorted({p for k in keys for p in runs[k]["bond_pair"].values.astype(str)})
+    for var in TIME_SERIES + tuple(f"intact_bonds_{p}" for p in pairs):
+        arr = np.full((len(keys), n_rec), np.nan)
+        for a, k in enumerate(keys):
+            c = _compaction(runs[k])
+            if var in c:
+                v = c[var] - (float(runs[k]["compaction_start_time"]) if var == "time" else 0.0)
+                arr[a, : v.size] = v
+        src = runs[keys[0]][var].attrs if var in runs[keys[0]] else {}
+        data[f"study_compaction_{var}"] = (
+            ("study_run", "study_record"),
+            arr,
+            {
+                "units": src.get("units", "1"),
+                "long_name": f"{src.get('long_name', var)} during compaction"
+                + (" (time since compaction start)" if var == "time" else ""),
+            },
+        )
+    shape = max(runs[k]["density_map"].shape for k in keys)
+    dm = np.full((len(keys), *shape), np.nan)
+    for a, k in enumerate(keys):
+        m = runs[k]["density_map"].values
+        dm[a, : m.shape[0], : m.shape[1]] = m
+    data["study_density_map"] = (
+        ("study_run", "study_ring", "study_layer"),
+        dm,
+        {"units": "1", "long_name": "r-z voxel solid fraction at peak compaction"},
+    )
+    cols = ("finding", "statistic", "claim", "agrees", "detail")
+    for c in cols:
+        data[f"finding_{c}"] = (("finding",), [str(r[c]) for r in rows])
+    for c in ("value", "low", "high"):
+        data[f"finding_{c}"] = (
+            ("finding",),
+            np.array([r[c] for r in rows], float),
+            {"units": "1", "long_name": f"finding statistic ({c}); units in the statistic text"},
+        )
+    data["finding_n"] = (("finding",), np.array([r["n"] for r in rows], np.int64), {"units": "1"})
+    ds = xr.Dataset(data, coords={"study_run": label}, attrs={"studies": " ".join(STUDIES)})
+    for k, v in ds.variables.items():
+        if v.dtype.kind in "fiub":
+            v.attrs.setdefault("units", "1")
+            v.attrs.setdefault("long_name", LONG_NAMES.get(k[len("study_") :], k.replace("_", " ")))
+    return ds
+
+
+LONG_NAMES = {
+    "hardness": "diametrical-compression peak force of the study run",
+    "stage_b1": "end of rearrangement, fraction of the loading window (F1)",
+    "stage_b2": "end of breakage, fraction of the loading window (F1)",
+    "stages_ordered": "1 when three non-empty ordered compaction stages were found (F1)",
+    "fabric_start": "<n_z^2> of the strong network at the first loaded record (F3)",
+    "fabric_peak": "<n_z^2> of the strong network at the pressure peak (F3)",
+    "arch_symmetry": "symmetry of the strong-contact load on both sides of the loading diameter (F4)",
+    "curvature_growth": "relative growth of the arch curvature up to the peak force (F4)",
+    "crack_first_distance": "median distance of the first breaks from the centre / tablet radius (F4)",
+    "crack_alignment": "alignment of the breaks on the loading diameter, 0 uniform, 1 on it (F4)",
+    "crack_from_bonds": "1: crack from bond breaks, 0: from lost contacts (F4)",
+}
+
+
+def findings_markdown(ds: xr.Dataset, scale_note: str = "") -> str:
+    """The findings table in Markdown."""
+    out = ["## Findings of the source study, measured", ""]
+    if scale_note:
+        out += [scale_note, ""]
+    out += [
+        "| finding | statistic | value [95 % interval] | study | agrees | n | detail |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for k in range(ds.sizes.get("finding", 0)):
+        v, lo, hi = (float(ds[f"finding_{c}"].values[k]) for c in ("value", "low", "high"))
+        val = f"{v:.4g}" + (f" [{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) else "")
+        cells = (
+            [str(ds[f"finding_{c}"].values[k]) for c in ("finding", "statistic")]
+            + [val]
+            + [str(ds[f"finding_{c}"].values[k]) for c in ("claim", "agrees")]
+            + [str(int(ds["finding_n"].values[k])), str(ds["finding_detail"].values[k])]
+        )
+        out.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+    return "\n".join(out) + "\n"
