@@ -441,5 +441,5 @@ def findings_markdown(ds: xr.Dataset, scale_note: str = "") -> str:
             + [str(ds[f"finding_{c}"].values[k]) for c in ("claim", "agrees")]
             + [str(int(ds["finding_n"].values[k])), str(ds["finding_detail"].values[k])]
         )
-        out.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
+        out.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(out) + "\n"

@@ -34,9 +34,10 @@ def run_study_case(
     ``status = failed`` and the message (the findings leave it out and say so)."""
     settings = config["studies"]
     values = calibrated_values(config, optimised)
-    cfg = case_config(study, case, yaml.safe_load(Path(template).read_text()), settings, values, seed)
-    print(f"{study}/{case} seed {seed}: calibrated values {values}", flush=True)
+    cfg = {}
     try:
+        cfg = case_config(study, case, yaml.safe_load(Path(template).read_text()), settings, values, seed)
+        print(f"{study}/{case} seed {seed}: calibrated values {values}", flush=True)
         ds = run_case(study, case, cfg, settings, seed)
         ds.attrs.update(status="ok", message="", calibrated=json.dumps(values))
     except Exception as err:  # a stopped run is a result of the study, not a workflow error

@@ -129,17 +129,20 @@ def _multisphere_simulation(cfg, case: str, settings: dict, seed: int):
 
 def _frame(test, radius: float) -> dict:
     """Strong network of the turned tablet now: fabric along the loading axis and the arches;
-    ``_pairs`` the keys i * n + j of the contacts and intact bonds, ``_mid`` their mid-points."""
+    ``_pairs`` the keys i * n + j of the contacts and intact bonds, ``_mid`` their mid-points,
+    ``_fn`` their normal forces, compression > 0 [N]."""
     i, j, f, pt = _all_pairs(test.contacts())
     out = {
         "fabric_zz": strong_fabric_zz(test.positions, i, j, f),
         "_pairs": i * test.n + j,
         "_mid": 0.5 * (test.positions[i] + test.positions[j]),
+        "_fn": np.zeros(0),
     }
     if i.size == 0:
         return {**out, **arch_fit(np.zeros((0, 2)), np.zeros(0), radius)}
     d = test.positions[j] - test.positions[i]
-    fn = np.abs(np.einsum("ka,ka->k", f, d / np.linalg.norm(d, axis=1)[:, None]))
+    out["_fn"] = -np.einsum("ka,ka->k", f, d / np.linalg.norm(d, axis=1)[:, None])
+    fn = np.abs(out["_fn"])
     strong = fn > fn.mean()
     out.update(arch_fit(pt[strong][:, 1:3], fn[strong], radius))
     out["_points"], out["_forces"] = pt[strong][:, 1:3], fn[strong]
@@ -147,6 +150,7 @@ def _frame(test, radius: float) -> dict:
 
 
 def hardness_with_frames(
+    crack_travel: float,
     sim,
     tool,
     plate_speed: float,
@@ -187,6 +191,7 @@ def hardness_with_frames(
     start_step, t0 = test.step, test.time
     curve = {"time": [], "displacement": [], "force": [], "intact_bonds": []}
     frames, brk, k, peak_frame, prev, lost_t, lost_x = [], None, 0, None, None, [], []
+    opened = np.zeros(0, np.int64)
     while True:
         test.run(sample_every)
         d = z0 - float(test.wall_position(UPPER_PLATE)[2])
@@ -200,21 +205,26 @@ def hardness_with_frames(
         if k % frame_every == 0:
             fr = _frame(test, radius)
             fr["time"], fr["force"] = test.time, curve["force"][-1]
-            if prev is not None:  # pairs lost since the last frame: where the crack opens
+            if prev is not None:  # the crack: pairs lost, or turned from compression to tension
                 gone = ~np.isin(prev["_pairs"], fr["_pairs"])
-                lost_t.append(np.full(int(gone.sum()), test.time))
-                lost_x.append(prev["_mid"][gone])
-            prev = {"_pairs": fr.pop("_pairs"), "_mid": fr.pop("_mid")}
+                both, ip, ic = np.intersect1d(prev["_pairs"], fr["_pairs"], return_indices=True)
+                turned = (prev["_fn"][ip] > 0) & (fr["_fn"][ic] <= 0)
+                keys = np.concatenate([prev["_pairs"][gone], both[turned]])
+                mids = np.vstack([prev["_mid"][gone], fr["_mid"][ic][turned]])
+                keys, first = np.unique(keys, return_index=True)
+                new = ~np.isin(keys, opened)
+                opened = np.concatenate([opened, keys[new]])
+                lost_t.append(np.full(int(new.sum()), test.time))
+                lost_x.append(mids[first][new])
+            prev = {key: fr.pop(key) for key in ("_pairs", "_mid", "_fn")}
             if peak_frame is None or fr["force"] >= peak_frame["force"]:
                 peak_frame = fr
             frames.append(fr)
         k += 1
-        brk = (
-            detect_break(curve["force"], curve["displacement"], drop_fraction, min_drop_span=span)
-            if len(curve["force"]) > 1
-            else None
-        )
-        if brk is not None or d > travel:
+        if brk is None and len(curve["force"]) > 1:
+            brk = detect_break(curve["force"], curve["displacement"], drop_fraction, min_drop_span=span)
+            d_break = d
+        if (brk is not None and d > d_break + crack_travel * ext["diameter"]) or d > travel:
             break
     f_peak = brk.peak_force if brk is not None else float(max(curve["force"]))
     if tool.cup_depth > 0:
@@ -268,6 +278,7 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
         rest(run, s.rest_time, res["min_thickness"])
     laps["unload_eject_rest"] = lap()
     h = hardness_with_frames(
+        float(settings["crack_travel"]),
         run.sim,
         tool,
         s.plate_speed,

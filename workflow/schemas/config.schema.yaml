@@ -220,6 +220,13 @@ properties:
         minimum: 1
         description: Force samples of the hardness test between frames of the strong network (arches, lost contacts).
         default: 1
+      crack_travel:
+        type: number
+        minimum: 0
+        description: >
+          Plate travel after the break is detected, as a fraction of the tablet diameter, over
+          which the hardness test goes on so the crack opens (lost contacts and bonds, F4).
+        default: 0.04
       scale:
         type: object
         description: Geometry of every study run (SI).
@@ -231,7 +238,7 @@ properties:
           fill_height: {type: number, exclusiveMinimum: 0, description: "Height of the random granule placement [m].", default: 8.0e-4}
           outer_size: {type: number, exclusiveMinimum: 0, description: "Granule radius [m]; other outer shapes have the same volume.", default: 1.2e-4}
           primary_radius: {type: number, exclusiveMinimum: 0, description: "Primary radius [m]; multisphere primaries have the volume of this sphere.", default: 2.5e-5}
-          target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: "Solid fraction of the sphere-primary granules [1].", default: 0.45}
+          target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: "Solid fraction of the sphere-primary granules [1]; one every outer shape reaches (a rhombohedron of 0.12 mm reaches 0.447 with 25 um primaries).", default: 0.4}
       press:
         type: object
         description: Overrides of the press block of every study run (calibration.dem_config paths, SI values).
@@ -257,7 +264,7 @@ properties:
           overlap_ratio: {type: number, minimum: 0, maximum: 0.9, description: Overlap / diameter of the members of quad / triple / dual., default: 0.3}
           spheroid_aspect: {type: number, minimum: 1, description: Aspect ratio of the 5-sphere prolate spheroid., default: 2.0}
           target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: Union-volume solid fraction of the granules., default: 0.4}
-          overrides: {type: object, description: Further overrides of this study's configs., default: {"numerics.max_overlap_fraction": 0.7}}
+          overrides: {type: object, description: "Further overrides of this study's configs. Members of multisphere bodies sink deeper under the calibrated EEPA adhesion and plasticity (a dual member reached 70 % of its radius at 4e-7 and 2e-7 s alike, so not a time-step effect): the engine's overlap guard is raised to 0.95 here.", default: {"numerics.max_overlap_fraction": 0.95}}
       clusters:
         type: object
         description: Study 3, granules of sphere primaries with these outer shapes (equal volume).
