@@ -169,7 +169,7 @@ def case_config(study: str, case: str, template: dict, settings: dict, values: d
         }
         cfg["particles"] = [b]
         if study == "clusters":  # the block's own random placement: a seed that places them all
-            return _placeable(_apply_calibrated(cfg, values), seed)
+            return _placeable(_apply_calibrated(cfg, values), seed, scale["die_height"])
     return _apply_calibrated(cfg, values)
 
 
@@ -186,20 +186,25 @@ def place_granules(seed: int, bound, die_radius: float, height: float, tries: in
     raise ValueError(f"{last} (in {tries} attempts)")
 
 
-def _placeable(cfg: dict, seed: int, tries: int = 50) -> dict:
-    """``cfg`` with the clusters block ``seed`` of the first attempt whose random placement works."""
+def _placeable(cfg: dict, seed: int, die_height: float, tries: int = 20) -> dict:
+    """``cfg`` with the clusters block ``seed`` of the first attempt whose random placement works,
+    raising the placement height in steps up to 0.98 x the die height when none does."""
     from dem.config import ConfigError, config_from_dict
 
-    for attempt in range(tries):
-        cfg["particles"][0]["seed"] = int(seed) * 100 + attempt
-        try:
-            config_from_dict(cfg)
-            return cfg
-        except ConfigError as err:
-            if "overlap" not in str(err) and "placed only" not in str(err):
-                raise
-            last = err
-    raise ValueError(f"no random placement of the granules found in {tries} attempts: {last}")
+    block = cfg["particles"][0]
+    z0 = float(block["random"]["z_max"].split()[0])
+    for z_max in np.linspace(z0, max(z0, 0.98 * die_height), 4):
+        block["random"]["z_max"] = f"{z_max:.6g} m"
+        for attempt in range(tries):
+            block["seed"] = int(seed) * 100 + attempt
+            try:
+                config_from_dict(cfg)
+                return cfg
+            except ConfigError as err:
+                if "overlap" not in str(err) and "placed only" not in str(err):
+                    raise
+                last = err
+    raise ValueError(f"no random placement of the granules found up to 0.98 x the die height: {last}")
 
 
 def _bounding_radius(shape: str, sphere_radius: float) -> float:
@@ -211,5 +216,6 @@ def _bounding_radius(shape: str, sphere_radius: float) -> float:
     o = OuterShape(shape, equal_volume_size(shape, sphere_radius), 1.0, math.pi / 3)
     if shape in ("cube", "rhombohedron"):
         e = o.edges()
-        return max(float(np.linalg.norm(0.5 * e @ np.array(s))) for s in itertools.product((-1, 1), repeat=3))
+        corners = itertools.product((-1, 1), repeat=3)
+        return max(float(np.linalg.norm(0.5 * e @ np.array(c))) for c in corners)
     return float(o.size * (math.sqrt(1.0 + o.aspect_ratio**2) if shape == "cylinder" else 1.0))

@@ -241,8 +241,13 @@ properties:
           target_solid_fraction: {type: number, exclusiveMinimum: 0, maximum: 0.74, description: "Solid fraction of the sphere-primary granules [1]; one every outer shape reaches (a rhombohedron of 0.12 mm reaches 0.447 with 25 um primaries).", default: 0.4}
       press:
         type: object
-        description: Overrides of the press block of every study run (calibration.dem_config paths, SI values).
-        default: {"press.compaction.branch_pressures": [], "press.fill.energy_ratio": 0.01, "press.record_interval": 5.0e-5, "press.hardness.plate_speed": 0.05}
+        description: >
+          Overrides of every study run (calibration.dem_config paths, SI values): one tablet, a
+          quicker settling criterion, a finer record interval (the stage detection of F1), the
+          calibration's plate speed, and the engine's overlap guard at 0.7 (the blend
+          template's): at a calibrated point of soft, sticky particles a primary of a cylinder
+          granule reached 50 % of its radius, which stops the run, not a numerical blow-up.
+        default: {"press.compaction.branch_pressures": [], "press.fill.energy_ratio": 0.01, "press.record_interval": 5.0e-5, "press.hardness.plate_speed": 0.05, "numerics.max_overlap_fraction": 0.7}
       mixture:
         type: object
         description: Study 1, PGS and MCC granules mixed in one die.

@@ -1,0 +1,60 @@
+"""The findings table (calibration.studies.findings.findings_table) on constructed per-run
+metrics: the verdicts follow the data."""
+
+from __future__ import annotations
+
+import math
+
+import yaml
+
+from calibration.studies.findings import findings_table
+
+
+def _settings():
+    from pathlib import Path
+
+    from snakemake.utils import validate
+
+    root = Path(__file__).resolve().parents[2]
+    cfg = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    validate(cfg, str(root / "workflow" / "schemas" / "config.schema.yaml"), set_default=True)
+    return cfg["studies"]
+
+
+def _run(hardness, **kw):
+    base = {"hardness": hardness, "stage_b1": 0.2, "stage_b2": 0.7, "stages_ordered": 1.0,
+            "t_broken_pgs": 1e-3, "t_broken_mcc": 2e-3, "p_broken_pgs": 1e3, "p_broken_mcc": 2e3,
+            "fabric_start": 0.33, "fabric_peak": 0.5, "arch_symmetry": 0.95, "curvature_growth": 0.5,
+            "crack_first_distance": 0.2, "crack_alignment": 0.6, "crack_from_bonds": 0.0}  # fmt: skip
+    base.update(kw)
+    return base
+
+
+def _table(particles, clusters, mixture_kw=None):
+    m = {}
+    for seed in (1, 2, 3):
+        m[("mixture", "mixture", seed)] = _run(1.0, **(mixture_kw or {}), stage_b1=0.2 + 0.01 * seed)
+        for case, h in particles.items():
+            m[("particles", case, seed)] = _run(h + 0.01 * seed)
+        for case, h in clusters.items():
+            m[("clusters", case, seed)] = _run(h + 0.01 * seed)
+    return {(r["finding"], r["statistic"][:12]): r for r in findings_table(m, _settings())}
+
+
+def test_verdicts_follow_constructed_data():
+    rows = _table({"quad": 4, "triple": 3, "dual": 2, "spheroid": 1},
+                  {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1})  # fmt: skip
+    verdict = {k[0]: r["agrees"] for k, r in rows.items()}
+    assert all(r["agrees"] == "yes" for r in rows.values()), {k: r["agrees"] for k, r in rows.items()}
+    assert set(verdict) == {"F1", "F2", "F3", "F4", "F5", "F6"}
+
+
+def test_verdicts_disagree_where_the_data_do():
+    worse = {"t_broken_pgs": 3e-3, "p_broken_pgs": 3e3, "fabric_peak": 0.2, "stages_ordered": 0.0}
+    rows = _table({"quad": 1, "triple": 2, "dual": 3, "spheroid": 4},
+                  {"sphere": 1, "cylinder": 2, "cube": 3, "rhombohedron": 4}, worse)  # fmt: skip
+    by = {k[0]: r for k, r in rows.items()}
+    assert by["F5"]["agrees"] == "no" and by["F5"]["value"] > 0.5
+    assert by["F6"]["agrees"] in ("no", "inconclusive") and by["F6"]["value"] > 0.05
+    assert by["F2"]["agrees"] == "no" and by["F3"]["agrees"] == "no" and by["F1"]["agrees"] == "no"
+    assert not math.isnan(by["F2"]["value"])
