@@ -74,5 +74,5 @@ studies:
   press: {"press.compaction.branch_pressures": [], "press.record_interval": 5.0e-5}
   mixture: {granules: 20, pgs_fraction: 0.5}
   particles: {granules: 12}
-  clusters: {granules: 20}
+  clusters: {granules: 10, rhombohedron_angle: 60}   # bounding spheres of cubes and rhombohedra fill more of the die
   findings: {alpha: 0.05, equivalence_margin: 0.2, broken_fraction: 0.1}

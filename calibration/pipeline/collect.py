@@ -136,8 +136,9 @@ def collect_dataset(
         "compromise_rule": COMPROMISE_RULE,
     }
     if studies is not None:
-        ds = xr.merge([ds, studies.drop_attrs() if hasattr(studies, "drop_attrs") else studies],
-                      combine_attrs="override")  # fmt: skip
+        studies = studies.copy()
+        studies.attrs = {}  # the dataset's global attributes stay
+        ds = xr.merge([ds, studies], combine_attrs="override")
         ds.attrs["study_failed_runs"] = studies.attrs.get("failed_runs", "[]")
     for var in ("tensile_strength", "volume_reduction"):
         ds.attrs[f"{var}_surrogate_quality"] = "; ".join(

@@ -132,7 +132,9 @@ def case_config(study: str, case: str, template: dict, settings: dict, values: d
     template dict; ``settings``: ``config["studies"]``; ``values``: :func:`calibrated_values`.
     For study ``particles`` the clusters block is the sphere-primary stand-in that sets the
     tooling and materials; :func:`dem_studies_simulation` swaps in the multisphere granules."""
-    scale, sub = settings["scale"], settings[study]
+    scale, sub = dict(settings["scale"]), settings[study]
+    if sub.get("die_diameter"):  # a study of larger granules in a wider die
+        scale["die_diameter"] = float(sub["die_diameter"])
     cfg = _scaled(template, scale, settings["press"], sub.get("overrides") or {}, seed)
     count = int(sub["granules"])
     die_r = 0.5 * scale["die_diameter"]
@@ -153,13 +155,18 @@ def case_config(study: str, case: str, template: dict, settings: dict, values: d
     else:
         b = _block(template["particles"][0], sub["material"], scale)
         if study == "clusters":
-            extra = {"cylinder": {"aspect_ratio": 1.0}, "rhombohedron": {"angle": "60 deg"}}.get(case, {})
-            size = equal_volume_size(case, scale["outer_size"], 1.0, math.pi / 3)
+            angle = math.radians(float(sub.get("rhombohedron_angle", 60.0)))
+            extra = {
+                "cylinder": {"aspect_ratio": 1.0},
+                "rhombohedron": {"angle": f"{math.degrees(angle):g} deg"},
+            }
+            extra = extra.get(case, {})
+            size = equal_volume_size(case, scale["outer_size"], 1.0, angle)
             b.update(shape=case, outer_size=f"{size:.6g} m", **extra)
         r_bound = (
             scale["outer_size"]
             if study == "particles"
-            else max(scale["outer_size"], _bounding_radius(case, scale["outer_size"]))
+            else max(scale["outer_size"], _bounding_radius(case, scale["outer_size"], angle))
         )
         b["random"] = {
             "count": count,
@@ -207,13 +214,13 @@ def _placeable(cfg: dict, seed: int, die_height: float, tries: int = 20) -> dict
     raise ValueError(f"no random placement of the granules found up to 0.98 x the die height: {last}")
 
 
-def _bounding_radius(shape: str, sphere_radius: float) -> float:
+def _bounding_radius(shape: str, sphere_radius: float, angle: float = math.pi / 3) -> float:
     """Circumradius of the equal-volume outer shape [m] (for the fill height)."""
     import itertools
 
     from dem.outer_shapes import OuterShape
 
-    o = OuterShape(shape, equal_volume_size(shape, sphere_radius), 1.0, math.pi / 3)
+    o = OuterShape(shape, equal_volume_size(shape, sphere_radius, 1.0, angle), 1.0, angle)
     if shape in ("cube", "rhombohedron"):
         e = o.edges()
         corners = itertools.product((-1, 1), repeat=3)

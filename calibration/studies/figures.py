@@ -88,7 +88,11 @@ def _cracks(runs, path, dpi):
         if ds.sizes.get("test_break", 0) >= 3:
             cp, ct, what = ds["test_break_yz"].values * 1e3, ds["test_break_time"].values, "bond breaks"
         else:
-            cp, ct, what = ds["lost_yz"].values * 1e3, ds["lost_time"].values, "lost contacts"
+            cp, ct, what = ds["lost_yz"].values * 1e3, ds["lost_time"].values, "pairs lost or opened"
+            ff = ds["frame_force"].values
+            if ff.size and ff.max() > 0:  # once the plates load the tablet (as the findings)
+                keep = ct > float(ds["frame_time"].values[np.argmax(ff >= 0.05 * ff.max())])
+                cp, ct = cp[keep], ct[keep]
         if ct.size:
             sc = ax.scatter(cp[:, 0], cp[:, 1], c=(ct - ct.min()) * 1e3, s=8, cmap="viridis", label=what)
             fig.colorbar(sc, ax=ax, shrink=0.7, label="time in test [ms]")

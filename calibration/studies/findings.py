@@ -100,8 +100,11 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
     radius = float(ds["tablet_radius"])
     if ds.sizes.get("test_break", 0) >= 3:
         pts, tt, source = ds["test_break_yz"].values, ds["test_break_time"].values, 1.0
-    else:
+    else:  # pairs opened once the plates load the tablet (5 % of the peak force): not the release
         pts, tt, source = ds["lost_yz"].values, ds["lost_time"].values, 0.0
+        if ff.size and ff.max() > 0:
+            t_load = float(ft[np.argmax(ff >= 0.05 * ff.max())])
+            pts, tt = pts[tt > t_load], tt[tt > t_load]
     cm = st.crack_metrics(pts, tt, radius, f["first_break_fraction"], f["crack_band"])
     out.update(
         crack_first_distance=cm["first_distance"],

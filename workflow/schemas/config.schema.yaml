@@ -277,8 +277,25 @@ properties:
         default: {}
         properties:
           material: {type: string, description: Material (species of its template)., default: pgs}
-          granules: {type: integer, minimum: 1, description: Granules in the die., default: 5}
+          granules: {type: integer, minimum: 1, description: Granules in the die., default: 4}
           shapes: {type: array, items: {type: string, enum: [sphere, cylinder, cube, rhombohedron]}, description: Outer shapes run (F6)., default: [sphere, cylinder, cube, rhombohedron]}
+          die_diameter:
+            type: [number, "null"]
+            exclusiveMinimum: 0
+            description: >
+              Die diameter of this study [m] (null: studies.scale.die_diameter). The cube and
+              rhombohedron granules of the sphere granule's volume reach 0.17-0.2 mm from their
+              centres and do not fit four to a 0.6 mm die.
+            default: 8.0e-4
+          rhombohedron_angle:
+            type: number
+            exclusiveMinimum: 0
+            exclusiveMaximum: 120
+            description: >
+              Edge angle of the rhombohedron [deg]. 80 by default: the 60-degree rhombohedron of
+              the granule volume reaches 0.27 mm from its centre (its long diagonal), and no four
+              of them fit without overlap of their bounding spheres in the 0.6 mm die.
+            default: 80.0
           overrides: {type: object, description: Further overrides of this study's configs., default: {}}
       findings:
         type: object
