@@ -136,10 +136,11 @@ def collect_dataset(
         "compromise_rule": COMPROMISE_RULE,
     }
     if studies is not None:
+        failed = studies.attrs.get("failed_runs", "[]")
         studies = studies.copy()
         studies.attrs = {}  # the dataset's global attributes stay
         ds = xr.merge([ds, studies], combine_attrs="override")
-        ds.attrs["study_failed_runs"] = studies.attrs.get("failed_runs", "[]")
+        ds.attrs["study_failed_runs"] = failed
     for var in ("tensile_strength", "volume_reduction"):
         ds.attrs[f"{var}_surrogate_quality"] = "; ".join(
             f"{m}: {q}" for m, q in zip(ds["material"].values, ds[f"{var}_quality"].values, strict=True)
