@@ -39,4 +39,4 @@ studies:
           primary_radius: 2.5e-5}
   mixture: {granules: 4}
   particles: {granules: 2}
-  clusters: {granules: 3}
+  clusters: {granules: 3, die_diameter: 5.5e-4}   # 0.8 mm (default): a monolayer of 3 granules, overlaps to 70 %

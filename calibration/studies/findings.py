@@ -315,7 +315,7 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 "low": math.nan,
                 "high": math.nan,
                 "claim": "outer shape has no significant effect (equivalent)",
-                "agrees": "yes" if te["equivalent"] else ("inconclusive" if np.isfinite(te["p"]) else "no"),
+                "agrees": _tost_verdict(te),
                 "n": sum(len(g) for g in groups),
                 "detail": f"margin {te['margin'] * 1e3:.3g} mN; largest |difference| "
                 f"{te['max_abs_difference'] * 1e3:.3g} mN; means [mN]: "
@@ -323,6 +323,16 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
             }
         )
     return rows
+
+
+def _tost_verdict(te: dict) -> str:
+    """yes: equivalence shown; no: some pair differs beyond the margin (its interval lies
+    outside +-margin); else inconclusive (too few replicates, or intervals wider than the margin)."""
+    if te["equivalent"]:
+        return "yes"
+    m = te["margin"]
+    beyond = any(r["low"] > m or r["high"] < -m for r in te["pairs"] if np.isfinite(r["low"]))
+    return "no" if beyond else "inconclusive"
 
 
 TIME_SERIES = (

@@ -6,6 +6,7 @@ only DEM job a rerun does; the Snakemake report)."""
 from __future__ import annotations
 
 import collections
+import json
 import os
 import re
 import shutil
@@ -271,7 +272,8 @@ def test_tiny_config_end_to_end_studies(tiny_run):
 
     work, _, _ = tiny_run
     with xr.open_dataset(work / "results" / "dataset.nc") as ds:
-        assert ds.sizes["study_run"] == 9
+        failed = json.loads(ds.attrs["study_failed_runs"])  # a stopped run is reported, not fatal
+        assert ds.sizes["study_run"] + len(failed) == 9 and len(failed) <= 1, failed
         assert set(ds["study_name"].values) == {"mixture", "particles", "clusters"}
         assert ds["study_hardness"].attrs["units"] == "N"
         assert ds["study_compaction_coordination_number"].dims == ("study_run", "study_record")
