@@ -50,10 +50,12 @@ class DEMModel:
     probes : ``{effect: [run_curves dicts]}`` at ``theta_ref`` with the effect at its probe
         step, item K sharing the packing of ``reference[K]``
     probe_steps : ``{effect: step}``
+    unprobed : ``{effect: (the effect it needs, why)}``: candidates without probe runs, listed as
+        untestable (they require a layout feature no data carry)
     """
 
     def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
-                 punch_speed=None, seed: int = 0):  # fmt: skip
+                 punch_speed=None, seed: int = 0, unprobed: dict | None = None):  # fmt: skip
         self.space = space
         keep = [i for i, r in enumerate(design_runs) if r is not None]
         if len(keep) < space.dim + 2:
@@ -75,6 +77,11 @@ class DEMModel:
                       requires=_requires(k), kind=EFFECTS[k].kind, description=EFFECTS[k].description)
             for k in self.probes
         ]  # fmt: skip
+        for k, (needs, why) in (unprobed or {}).items():  # untestable: a feature the data never carry
+            e = EFFECTS[k]
+            self.candidates.append(Candidate(name=k, units=e.units, upper=e.upper, probe=e.probe,
+                                             requires=(f"{needs}_in_model",), kind=e.kind,
+                                             description=e.description, experiment=why))  # fmt: skip
         self._cache: dict[int, dict] = {}
 
     def physical(self, theta_unit) -> dict[str, float]:
@@ -139,7 +146,7 @@ class DEMModel:
         parts = self._parts(layout)
         m, _ = self.base_mean(theta, layout)
         for k, v in (phi or {}).items():
-            if v:
+            if v and k in parts["prints"]:
                 m = m + float(v) * parts["prints"][k]
         return m
 

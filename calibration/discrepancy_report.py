@@ -51,7 +51,11 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     if s:
         lines.append(f"- strength: {_f(s.get('value'))} {s.get('units', '')} "
                      f"(interval {_f(s.get('low'))} .. {_f(s.get('high'))})")  # fmt: skip
-    lines.append(f"- reason: {verdict.get('reason')}")
+    lines.append(f"- last iteration: {verdict.get('reason')}")
+    for label, key in (("model", "gap_closure"),):
+        gc = ((verdict.get(key) or {}).get("all") or {}).get("overall")
+        if gc is not None:
+            lines.append(f"- held-out gap closure ({label}): {gc:.0%}")
     for label, gb, ga in (("model", verdict.get("gap_before"), verdict.get("gap_after")),
                           ("DEM", conf.get("gap_before"), conf.get("gap_after"))):  # fmt: skip
         b, a = _overall(gb), _overall(ga)
@@ -61,6 +65,10 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
                          f"{_f(a.get('R'))}")  # fmt: skip
     if conf.get("confirmed") is not None:
         lines.append(f"- confirmed by the DEM runs: {'yes' if conf['confirmed'] else 'no'}")
+    if conf.get("gap_before"):
+        b, a = conf["gap_before"]["all"]["segments"], conf["gap_after"]["all"]["segments"]
+        per = [f"{s} {_f(b[s]['D'], '.2f')} -> {_f(a[s]['D'], '.2f')}" for s in b]
+        lines.append("- DEM runs, held-out D per segment (before -> after): " + ", ".join(per))
     lines += ["", "| candidate | testable | identifiability | score | LR | p | strength | MDE |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for name, c in (verdict.get("candidates") or {}).items():

@@ -35,7 +35,7 @@ from .effects import EFFECTS, effect_values, off_values
 from .parameters import ParameterSpace
 from .run_curves import run_curves
 
-__all__ = ["DiscrepancySetup", "probe_names", "run_point", "load_curves"]
+__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "probe_names", "run_point"]
 
 _DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
              "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
@@ -136,14 +136,23 @@ class DiscrepancySetup:
         return point_config(base, {**off_values(), **effect_values(effects), **values, "seed": int(seed)})
 
 
+#: effects that act only together with another one the base model has off; they get no probe
+#: runs and stay untestable (their fingerprint at the base model is exactly zero)
+NEEDS = {"adhesion": ("plasticity", "the EEPA surface energy acts only on plastic contacts "
+                                    "(f_min = f0 - 1.5 pi dgamma a_p); the base model is elastic, so "
+                                    "it cannot be probed until plasticity is in the model")}  # fmt: skip
+
+
 def probe_names(setup: DiscrepancySetup) -> list[str]:
     """Names of the runs at theta0: ``ref_sK`` for every reference seed, and per effect
     ``<effect>_sK`` for the first ``probe_seeds`` seeds (mean effects) or every seed (variance
-    effects)."""
+    effects); none for the effects of :data:`NEEDS`."""
     seeds = range(1, setup.reference_seeds + 1)
     n_mean = setup.probe_seeds or setup.reference_seeds
     names = [f"ref_s{k}" for k in seeds]
     for e in setup.effects:
+        if e in NEEDS:
+            continue
         names += [f"{e}_s{k}" for k in (seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1))]
     return names
 

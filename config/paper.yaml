@@ -76,3 +76,10 @@ studies:
   particles: {granules: 12}
   clusters: {granules: 10, rhombohedron_angle: 60}   # bounding spheres of cubes and rhombohedra fill more of the die
   findings: {alpha: 0.05, equivalence_margin: 0.2, broken_fraction: 0.1}
+# Discrepancy workflow at the calibration scale of config/discrepancy/pgs.yaml (14 granules, 700
+# primaries), on the bundled SYNTHETIC set with die-wall friction 0.3 hidden (22 um primaries).
+discrepancy:
+  enabled: true
+  setup: config/discrepancy/pgs.yaml
+  cases:
+    pgs_wall_friction: {measured: data/synthetic/pgs_wall_friction}

@@ -82,12 +82,44 @@ def check_cf(ds: xr.Dataset) -> None:
                 raise ValueError(f"variable {k!r} lacks {missing}")
 
 
+def reference_values(config: dict, material: str, root=".") -> dict:
+    """``{parameter: value}`` the measured data were made with, where they are SYNTHETIC and
+    their metadata name a template (data/make_reference.py, tabletdem synthesize): the value
+    at each calibrated parameter's target in that template; empty for measured data."""
+    from pathlib import Path
+
+    from calibration.dem_config import read_value
+
+    m = config["materials"][material]
+    folder = Path(root) / config["measured_data"] / (m.get("measured") or material)
+    try:
+        meta = yaml.safe_load((folder / "metadata.yaml").read_text()) or {}
+        template = Path(root) / str((meta.get("provenance") or {}).get("template"))
+        cfg = yaml.safe_load(template.read_text())
+    except (OSError, yaml.YAMLError, TypeError):
+        return {}
+    if not meta.get("synthetic"):
+        return {}
+    out = {}
+    for p in parameter_space(m):
+        try:
+            v = read_value(cfg, p.target)
+        except ValueError:
+            v = None
+        if v is not None:
+            out[p.name] = v
+    return out
+
+
 def collect_dataset(
-    parts: dict, config: dict, provenance: dict, studies: xr.Dataset | None = None
+    parts: dict, config: dict, provenance: dict, studies: xr.Dataset | None = None,
+    discrepancy: xr.Dataset | None = None, root=".",
 ) -> xr.Dataset:
     """``parts = {material: (design, responses, surrogate, optimised, verification)}`` (open
     datasets) -> the calibration dataset with CF and provenance attributes; ``studies``: the
-    study variables and findings (calibration.studies, prefixed ``study_``/``finding_``)."""
+    study variables and findings (calibration.studies, prefixed ``study_``/``finding_``);
+    ``discrepancy``: the verdicts (``disc_*``, calibration.pipeline.discrepancy_stage.verdict_dataset);
+    ``root``: the project root (the measured data's templates, for ``reference_value``)."""
     per = []
     for name, stages in parts.items():
         space = parameter_space(config["materials"][name])
@@ -141,6 +173,13 @@ def collect_dataset(
         studies.attrs = {}  # the dataset's global attributes stay
         ds = xr.merge([ds, studies], combine_attrs="override")
         ds.attrs["study_failed_runs"] = failed
+    if discrepancy is not None:
+        ds = xr.merge([ds, discrepancy], combine_attrs="override")
+    ref = {m: reference_values(config, m, root) for m in parts}
+    values = [[ref[m].get(p, np.nan) for p in ds["parameter"].values] for m in ds["material"].values]
+    ds["reference_value"] = (("material", "parameter"), values, {
+        "units": "1", "long_name": "value the SYNTHETIC measured data were made with (in each parameter's "
+        "units, those of bounds_<parameter>); NaN for measured data"})  # fmt: skip
     for var in ("tensile_strength", "volume_reduction"):
         ds.attrs[f"{var}_surrogate_quality"] = "; ".join(
             f"{m}: {q}" for m, q in zip(ds["material"].values, ds[f"{var}_quality"].values, strict=True)

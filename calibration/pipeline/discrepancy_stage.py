@@ -28,7 +28,14 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from calibration.discrepancy_runs import DiscrepancySetup, load_curves, parse_probe, probe_names, run_point
+from calibration.discrepancy_runs import (
+    NEEDS,
+    DiscrepancySetup,
+    load_curves,
+    parse_probe,
+    probe_names,
+    run_point,
+)
 from calibration.effects import EFFECTS
 
 __all__ = ["analyse", "baseline", "confirm_names", "confirm_point", "load_setup", "run_all", "verdict"]
@@ -96,7 +103,8 @@ def _measured(measured_dir):
     return read_curveset(measured_dir)
 
 
-def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None):
+def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None,
+                unprobed=None):  # fmt: skip
     from calibration.dem_model import DEMModel
 
     U, runs = _design_curves(setup, design_out)
@@ -104,7 +112,8 @@ def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=
     reference = reference if reference is not None else ok
     steps = {k: setup.probe_step(k) for k in (probes or {})}
     theta_ref = np.full(setup.space.dim, 0.5) if theta_ref is None else theta_ref
-    return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed)
+    return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed,
+                    unprobed=unprobed)  # fmt: skip
 
 
 def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
@@ -169,11 +178,14 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
     probes = {}
     n_mean = setup.probe_seeds or setup.reference_seeds
     for e in setup.effects:
+        if e in NEEDS:
+            continue
         ks = k_ref if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
         runs = [curves[f"{e}_s{k}"] for k in ks]
         if all(r is not None for r in runs):
             probes[e] = runs
-    return _base_model(setup, design_out, reference, probes, theta, punch_speed)
+    unprobed = {e: NEEDS[e] for e in setup.effects if e in NEEDS}
+    return _base_model(setup, design_out, reference, probes, theta, punch_speed, unprobed)
 
 
 def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
@@ -281,3 +293,63 @@ def run_all(setup_path, measured_dir, out, root: Path | None = None, design_out=
     for name in confirm_names(setup):
         confirm_point(setup, out, name, log)
     return verdict(setup, measured_dir, analysis, out, design_out)
+
+
+def _num(x) -> float:
+    return float("nan") if x is None else float(x)
+
+
+def _table(verdicts: dict, cases: list, section: str, rows: list, key: str) -> list:
+    """``[[verdict[section][row][key] for row] for case]`` as floats (NaN where missing)."""
+    return [[_num((verdicts[c].get(section, {}).get(r) or {}).get(key)) for r in rows] for c in cases]
+
+
+def _gap_d(v: dict, when: str, dem: bool) -> float:
+    g = (v.get("confirmation") or {}).get(f"gap_{when}") if dem else v.get(f"gap_{when}")
+    return _num(((g or {}).get("all") or {}).get("overall", {}).get("D"))
+
+
+def verdict_dataset(verdicts: dict):
+    """The ``disc_*`` variables of the collected dataset (an ``xarray.Dataset``) from ``{case:
+    verdict.json dict}``: per case the decision, effect, strength with its interval, the
+    held-out excess discrepancy before and after (linearised model and DEM confirmation); per
+    case and candidate the screening table; per case and segment the discrepancy map."""
+    import xarray as xr
+
+    cases = list(verdicts)
+    cands = list(dict.fromkeys(k for v in verdicts.values() for k in v.get("candidates", {})))
+    segs = list(dict.fromkeys(s for v in verdicts.values() for s in v.get("discrepancy_map", {})))
+    ds = xr.Dataset(coords={"dcase": cases, "candidate": cands, "dsegment": segs})
+    ds["dcase"].attrs["long_name"] = "discrepancy case (a measured data set)"
+    ds["candidate"].attrs["long_name"] = "candidate missing effect"
+    ds["dsegment"].attrs["long_name"] = ("curve segment (S1-S3 loading, S4 unloading, S5 strength, "
+                                         "S5v strength scatter, S6 transmission ratio)")  # fmt: skip
+    one = [verdicts[c] for c in cases]
+    ds["disc_decision"] = ("dcase", [v["decision"] for v in one], {"long_name": "discrepancy decision"})
+    ds["disc_effect"] = ("dcase", [v.get("effect") or "" for v in one], {"long_name": "named effect"})
+    for key in ("value", "low", "high"):
+        name = "disc_strength" + ("" if key == "value" else f"_{key}")
+        ds[name] = ("dcase", [_num((v.get("strength") or {}).get(key)) for v in one],
+                    {"units": "1", "long_name": f"named effect's strength ({key}; in the effect's units, "
+                                                "calibration/effects.py)"})  # fmt: skip
+    for dem, label in ((False, "linearised DEM model"), (True, "DEM runs")):
+        for when in ("before", "after"):
+            ds[f"disc_{'dem_' if dem else ''}gap_{when}"] = (
+                "dcase", [_gap_d(v, when, dem) for v in one],
+                {"units": "1", "long_name": f"held-out excess discrepancy D, {when} ({label})"})  # fmt: skip
+    conf = [{True: 1, False: 0}.get((v.get("confirmation") or {}).get("confirmed"), -1) for v in one]
+    ds["disc_confirmed"] = ("dcase", conf, {"units": "1", "long_name": "DEM runs confirm the closed gap "
+                                            "(1 yes, 0 no, -1 nothing named)"})  # fmt: skip
+    for key, long in (("score", "score t_k"), ("identifiability", "identifiability iota_k"),
+                      ("LR", "likelihood ratio of the extended fit"), ("p_value", "p-value of the LR"),
+                      ("mde", "minimum detectable strength (in the effect's units)")):  # fmt: skip
+        data = _table(verdicts, cases, "candidates", cands, key)
+        attrs = {"units": "1", "long_name": long}
+        ds[f"disc_candidate_{key.lower()}"] = (("dcase", "candidate"), data, attrs)
+    testable = [[int(bool((v["candidates"].get(k) or {}).get("testable"))) for k in cands] for v in one]
+    ds["disc_candidate_testable"] = (("dcase", "candidate"), testable,
+                                     {"units": "1", "long_name": "testable (1/0)"})  # fmt: skip
+    for key, long in (("chi2_per_n", "whitened chi2 / n of the base fit"), ("p", "bootstrap p-value")):
+        data = _table(verdicts, cases, "discrepancy_map", segs, key)
+        ds[f"disc_segment_{key}"] = (("dcase", "dsegment"), data, {"units": "1", "long_name": long})
+    return ds

@@ -182,16 +182,21 @@ def summary_text(ds: xr.Dataset) -> str:
             + (f"; not usable: {', '.join(failed)}" if failed else "")
             + ".",
             "",
-            "| parameter | chosen | units | bounds | identified |",
-            "| --- | --- | --- | --- | --- |",
+            "| parameter | chosen | units | bounds | near-optimal interval | identified | reference "
+            "(synthetic data) | recovered |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
         for p in m["parameter"].values:
             p = str(p)
             b = m[f"bounds_{p}"].values
             ident = "yes" if int(m["identified"].sel(parameter=p)) else "no"
+            near = m[f"near_optimal_{p}"].values if f"near_optimal_{p}" in m else [np.nan, np.nan]
+            ref = float(m["reference_value"].sel(parameter=p)) if "reference_value" in m else np.nan
+            rec = "n/a" if not np.isfinite(ref) else ("yes" if near[0] <= ref <= near[1] else "no")
             out.append(
                 f"| {p} | {_fmt(m[f'chosen_{p}'])} | {m[f'chosen_{p}'].attrs.get('units', '')} | "
-                f"{_fmt(b[0])} .. {_fmt(b[1])} | {ident} |"
+                f"{_fmt(b[0])} .. {_fmt(b[1])} | {_fmt(near[0])} .. {_fmt(near[1])} | {ident} | "
+                f"{_fmt(ref) if np.isfinite(ref) else 'n/a'} | {rec} |"
             )
         out += [
             "",

@@ -1,4 +1,4 @@
-# Micro discrepancy set-up (the CI test tests/calibration/test_discrepancy_dem.py): 4 granules,
+# Micro discrepancy set-up (the CI test tests/calibration/test_discrepancy_dem.py): 5 small granules,
 # one branch tablet, three candidate effects, probes shared by every data set at the design centre.
 #
 # Base model: the PGS reference template at the calibration scale of config/config.yaml, with
@@ -9,13 +9,13 @@
 model:
   template: data/reference/templates/pgs.yaml
   overrides:
-    particles.outer_size: 1.2e-4
+    particles.outer_size: 1.0e-4
     particles.primary_radius: 2.5e-5
-    particles.random.count: 4
-    particles.random.cylinder_radius: 2.5e-4
-    particles.random.z_max: 6.5e-4
-    press.tooling.diameter: 5.0e-4
-    press.tooling.die_height: 8.0e-4
+    particles.random.count: 5
+    particles.random.cylinder_radius: 2.6e-4
+    particles.random.z_max: 8.0e-4
+    press.tooling.diameter: 5.2e-4
+    press.tooling.die_height: 1.0e-3
     press.compaction.branch_pressures: [0.05 MPa]
     press.rest.time: 2.0e-4
     press.hardness.plate_speed: 0.05
@@ -27,7 +27,7 @@ model:
        target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
   n_design: 5
   seed: 7
-  reference_seeds: 2
+  reference_seeds: 3
   effects: [wall_friction, rolling_resistance, plasticity]
   probe_at: centre
 analysis:
@@ -36,5 +36,7 @@ analysis:
   layout:
     loading_segments: {S1: [0.03, 0.1], S2: [0.1, 0.4], S3: [0.4, 0.95]}
     unloading_range: [0.05, 0.9]
+    # a branch tablet is saved at the first record past its pressure: up to ~12 % above it
+    level_tolerance: 0.25
   bootstrap: {B: 200}
 seed: 4

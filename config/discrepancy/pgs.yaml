@@ -34,5 +34,7 @@ analysis:
   layout:
     loading_segments: {S1: [0.03, 0.1], S2: [0.1, 0.4], S3: [0.4, 0.95]}
     unloading_range: [0.05, 0.9]
+    # a branch tablet is saved at the first record past its pressure: up to ~12 % above it
+    level_tolerance: 0.25
   bootstrap: {B: 200}
 seed: 4

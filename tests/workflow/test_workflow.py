@@ -60,7 +60,22 @@ def expected_jobs(cfg: dict) -> dict:
     study_jobs = (
         {"run_study_case": cases * len(studies["seeds"]), "study_findings": 1} if studies["enabled"] else {}
     )
-    return study_jobs | {
+    disc = _validate(dict(cfg)).get("discrepancy") or {}
+    disc_jobs = {}
+    if disc.get("enabled") and disc.get("cases"):
+        k = len(disc["cases"])
+        model = yaml.safe_load((ROOT / disc["setup"]).read_text())["model"]
+        refs = model.get("reference_seeds", 3)
+        per_mean = model.get("probe_seeds") or refs
+        effects = model.get("effects", ["wall_friction", "rolling_resistance", "adhesion", "plasticity",
+                                        "bond_strength_scatter"])  # fmt: skip
+        # adhesion has no probe runs (it needs plasticity); the strength scatter gets every seed
+        probes = refs + sum(refs if e == "bond_strength_scatter" else per_mean
+                            for e in effects if e != "adhesion")  # fmt: skip
+        disc_jobs = {"disc_design_run": model.get("n_design", 8), "disc_baseline": k,
+                     "disc_probe_run": k * probes, "disc_analyse": k, "disc_confirm_run": k * refs,
+                     "disc_verdict": k}  # fmt: skip
+    return study_jobs | disc_jobs | {
         "sample_design": m,
         "run_dem": m * n,
         "gather_responses": m,

@@ -8,6 +8,7 @@ rule collect_dataset:
         optimised=expand("results/optimise/{material}.nc", material=MATERIALS),
         verification=expand("results/verify/{material}.nc", material=MATERIALS),
         studies=get_study_findings(),
+        verdicts=expand("results/discrepancy/{dcase}/verdict.json", dcase=DISC_CASES),
     output:
         dataset="results/dataset.nc",
     log:

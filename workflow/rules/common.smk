@@ -119,7 +119,7 @@ else:
 
 
 wildcard_constraints:
-    case="|".join(re.escape(c) for c in DISC_CASES) or "NO_CASE",
+    dcase="|".join(re.escape(c) for c in DISC_CASES) or "NO_CASE",
     dpoint=r"p\d\d",
     probe=r"[a-z_]+_s\d+",
     confirm=r"s\d+",
@@ -130,21 +130,21 @@ def get_disc_design_runs(wildcards):
 
 
 def get_disc_measured_files(wildcards):
-    folder = Path(project_path(DISC["cases"][wildcards.case]["measured"]))
+    folder = Path(project_path(DISC["cases"][wildcards.dcase]["measured"]))
     return [str(folder / f) for f in ("metadata.yaml", "tabletability.csv", "punch_curves.csv")]
 
 
 def get_disc_probe_runs(wildcards):
-    return expand("results/discrepancy/{case}/probe/{probe}.nc", case=wildcards.case, probe=DISC_PROBES)
+    return expand("results/discrepancy/{dcase}/probe/{probe}.nc", dcase=wildcards.dcase, probe=DISC_PROBES)
 
 
 def get_disc_confirm_runs(wildcards):
-    return expand("results/discrepancy/{case}/confirm/{confirm}.nc", case=wildcards.case, confirm=DISC_CONFIRM)
+    return expand("results/discrepancy/{dcase}/confirm/{confirm}.nc", dcase=wildcards.dcase, confirm=DISC_CONFIRM)
 
 
 def get_disc_outputs():
-    return expand("results/discrepancy/{case}/verdict.json", case=DISC_CASES) + expand(
-        "results/report/discrepancy/{case}/{figure}.png", case=DISC_CASES, figure=DISC_FIGURES
+    return expand("results/discrepancy/{dcase}/verdict.json", dcase=DISC_CASES) + expand(
+        "results/report/discrepancy/{dcase}/{figure}.png", dcase=DISC_CASES, figure=DISC_FIGURES
     )
 
 

@@ -15,7 +15,7 @@ rule disc_design_run:
         "logs/discrepancy/design/{dpoint}.log",
     params:
         step="design",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     threads: 1
     conda:
         "../envs/tabletdem.yaml"
@@ -30,12 +30,12 @@ rule disc_baseline:
         design=get_disc_design_runs,
         measured=get_disc_measured_files,
     output:
-        baseline="results/discrepancy/{case}/baseline.json",
+        baseline="results/discrepancy/{dcase}/baseline.json",
     log:
-        "logs/discrepancy/{case}/baseline.log",
+        "logs/discrepancy/{dcase}/baseline.log",
     params:
         step="baseline",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     conda:
         "../envs/tabletdem.yaml"
     script:
@@ -46,15 +46,15 @@ rule disc_probe_run:
     """A reference (ref_sK) or probe (<effect>_sK) DEM run at theta0."""
     input:
         setup=DISC_SETUP,
-        baseline="results/discrepancy/{case}/baseline.json",
+        baseline="results/discrepancy/{dcase}/baseline.json",
     output:
-        run="results/discrepancy/{case}/probe/{probe}.nc",
-        status="results/discrepancy/{case}/probe/{probe}.json",
+        run="results/discrepancy/{dcase}/probe/{probe}.nc",
+        status="results/discrepancy/{dcase}/probe/{probe}.json",
     log:
-        "logs/discrepancy/{case}/probe/{probe}.log",
+        "logs/discrepancy/{dcase}/probe/{probe}.log",
     params:
         step="probe",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     threads: 1
     conda:
         "../envs/tabletdem.yaml"
@@ -70,12 +70,12 @@ rule disc_analyse:
         measured=get_disc_measured_files,
         probes=get_disc_probe_runs,
     output:
-        analysis="results/discrepancy/{case}/analysis.json",
+        analysis="results/discrepancy/{dcase}/analysis.json",
     log:
-        "logs/discrepancy/{case}/analysis.log",
+        "logs/discrepancy/{dcase}/analysis.log",
     params:
         step="analyse",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     conda:
         "../envs/tabletdem.yaml"
     script:
@@ -86,15 +86,15 @@ rule disc_confirm_run:
     """A real DEM run of the final model (theta and the named effects) at a reference seed."""
     input:
         setup=DISC_SETUP,
-        analysis="results/discrepancy/{case}/analysis.json",
+        analysis="results/discrepancy/{dcase}/analysis.json",
     output:
-        run="results/discrepancy/{case}/confirm/{confirm}.nc",
-        status="results/discrepancy/{case}/confirm/{confirm}.json",
+        run="results/discrepancy/{dcase}/confirm/{confirm}.nc",
+        status="results/discrepancy/{dcase}/confirm/{confirm}.json",
     log:
-        "logs/discrepancy/{case}/confirm/{confirm}.log",
+        "logs/discrepancy/{dcase}/confirm/{confirm}.log",
     params:
         step="confirm",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     threads: 1
     conda:
         "../envs/tabletdem.yaml"
@@ -106,21 +106,21 @@ rule disc_verdict:
     """verdict.json (the analysis confirmed by the DEM runs) and the case's figures."""
     input:
         setup=DISC_SETUP,
-        analysis="results/discrepancy/{case}/analysis.json",
+        analysis="results/discrepancy/{dcase}/analysis.json",
         confirm=get_disc_confirm_runs,
         measured=get_disc_measured_files,
     output:
-        verdict="results/discrepancy/{case}/verdict.json",
+        verdict="results/discrepancy/{dcase}/verdict.json",
         figures=report(
-            expand("results/report/discrepancy/{{case}}/{figure}.png", figure=DISC_FIGURES),
+            expand("results/report/discrepancy/{{dcase}}/{figure}.png", figure=DISC_FIGURES),
             caption="../report/discrepancy.rst",
             category="Discrepancy",
         ),
     log:
-        "logs/discrepancy/{case}/verdict.log",
+        "logs/discrepancy/{dcase}/verdict.log",
     params:
         step="verdict",
-        root=str(ROOT),
+        root=lambda wildcards: str(ROOT),
     conda:
         "../envs/tabletdem.yaml"
     script:
@@ -130,4 +130,4 @@ rule disc_verdict:
 rule discrepancy:
     """Target: every case's verdict."""
     input:
-        expand("results/discrepancy/{case}/verdict.json", case=DISC_CASES),
+        expand("results/discrepancy/{dcase}/verdict.json", dcase=DISC_CASES),

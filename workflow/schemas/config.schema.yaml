@@ -354,6 +354,7 @@ properties:
             measured:
               type: string
               description: Folder of the measured (or tabletdem synthesize) data set.
+              default: data/synthetic/pgs_wall_friction_tiny
   materials:
     type: object
     description: >

@@ -22,6 +22,16 @@ studies = None
 if sm.input.studies:  # the study variables and findings (workflow/rules/studies.smk)
     with xr.open_dataset(sm.input.studies[0]) as ds:
         studies = ds.load()
-dataset = collect_dataset(parts, sm.config, provenance(sm.params.root), studies)
+discrepancy = None
+if sm.input.verdicts:  # the discrepancy verdicts (workflow/rules/discrepancy.smk)
+    import json
+    from pathlib import Path
+
+    from calibration.pipeline.discrepancy_stage import verdict_dataset
+
+    verdicts = {Path(p).parent.name: json.loads(Path(p).read_text()) for p in sm.input.verdicts}
+    discrepancy = verdict_dataset(verdicts)
+root = sm.params.root
+dataset = collect_dataset(parts, sm.config, provenance(root), studies, discrepancy, root=root)
 write_netcdf(dataset, sm.output.dataset)
 print(dataset)

@@ -16,7 +16,7 @@ step = sm.params.step
 if step == "design":
     print(stage.design_point(setup, design, int(sm.wildcards.dpoint[1:]), log=log))
     sys.exit(0)
-case = Path(f"results/discrepancy/{sm.wildcards.case}")
+case = Path(f"results/discrepancy/{sm.wildcards.dcase}")
 measured = Path(sm.input.measured[0]).parent
 if step == "baseline":
     print(stage.baseline(setup, design, measured, analysis, case))

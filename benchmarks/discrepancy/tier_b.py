@@ -1,0 +1,102 @@
+"""Tier-B discrepancy benchmark: the workflow on data from the real DEM engine.
+
+For every cell (hidden effect and strength, noise level, seed) it makes a measured data set with
+``calibration.synthesize.synthesize`` (finer primaries and other packing seeds than the model
+runs) and runs the discrepancy workflow of a set-up on it (``calibration.pipeline
+.discrepancy_stage``: base-model design, reference and probe runs, analysis; the confirmation
+runs only with ``--confirm``).  Cells share the base-model design runs; with ``probe_at:
+centre`` they share the probes too.  Prints the confusion table, the false-name rate on
+no-effect data and the held-out gap closure, and writes ``benchmarks/out/discrepancy_tier_b.json``.
+
+    PYTHONPATH=. python benchmarks/discrepancy/tier_b.py --setup config/discrepancy/micro.yaml \\
+        --cells none wall_friction=0.4 plasticity=0.5 --seeds 11 12 --finer 2.3e-5
+
+Every DEM run stays in ``--work`` (default ``benchmarks/out/tier_b``), so a rerun resumes.
+Cost: one cell is ``replicates`` data runs plus the analysis; at the micro scale about 25 s
+per run on one core, at the tiny scale about 45 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+from calibration.effects import parse_effects  # noqa: E402
+from calibration.pipeline import discrepancy_stage as stage  # noqa: E402
+from calibration.synthesize import synthesize  # noqa: E402
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--setup", default="config/discrepancy/micro.yaml")
+    ap.add_argument("--cells", nargs="+", default=["none", "wall_friction=0.4"],
+                    help="hidden effects: 'none' or NAME=VALUE[,NAME=VALUE]")  # fmt: skip
+    ap.add_argument("--seeds", nargs="+", type=int, default=[11])
+    ap.add_argument("--noise", nargs="+", type=float, default=[1.0])
+    ap.add_argument("--replicates", type=int, default=3)
+    ap.add_argument("--finer", type=float, default=2.3e-5, help="primary radius of the data runs [m]")
+    ap.add_argument("--confirm", action="store_true", help="also run the confirmation DEM runs")
+    ap.add_argument("--work", default="benchmarks/out/tier_b")
+    args = ap.parse_args(argv)
+    setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
+    work = ROOT / args.work
+    model = work / "model"
+    rows = []
+    for cell in args.cells:
+        effects = {} if cell == "none" else parse_effects(cell.split(","))
+        for noise in args.noise:
+            for seed in args.seeds:
+                name = f"{cell.replace('=', '_').replace(',', '+')}_n{noise:g}_s{seed}"
+                data, out = work / "data" / name, work / "cases" / name
+                t0 = time.perf_counter()
+                synthesize(setup.template, data, effects, seed=seed, noise=noise, replicates=args.replicates,
+                           overrides={**setup.overrides, "particles.primary_radius": args.finer})  # fmt: skip
+                if args.confirm:
+                    v = stage.run_all(ROOT / args.setup, data, out, root=ROOT, design_out=model)
+                else:
+                    for i in range(setup.n_design):
+                        stage.design_point(setup, model, i)
+                    stage.baseline(setup, model, data, analysis, out)
+                    for probe in stage.probe_names(setup):
+                        stage.probe_point(setup, stage.probe_dir(setup, model, out), probe)
+                    v = stage.analyse(setup, model, data, analysis, out)
+                gc = ((v.get("gap_closure") or {}).get("all") or {}).get("overall")
+                rows.append({"cell": cell, "hidden": sorted(effects) or ["none"], "noise": noise,
+                             "seed": seed, "decision": v["decision"], "effect": v["effect"],
+                             "strength": (v.get("strength") or {}).get("value"), "gap_closure": gc,
+                             "wall_s": time.perf_counter() - t0})  # fmt: skip
+                print(f"{name}: {v['decision']} {v['effect'] or ''} closure {gc}", flush=True)
+    none = [r for r in rows if r["cell"] == "none"]
+    named = [r for r in rows if r["cell"] != "none"]
+    right = [r for r in named if r["effect"] in r["hidden"]]
+    wrong = [r for r in rows if r["effect"] is not None and r["effect"] not in r["hidden"]]
+    closures = [r["gap_closure"] for r in right if r["gap_closure"] is not None]
+    summary = {
+        "runs": len(rows),
+        "false_name_rate_none": sum(r["effect"] is not None for r in none) / len(none) if none else None,
+        "accuracy": len(right) / len(named) if named else None,
+        "wrong_names": len(wrong),
+        "median_gap_closure_named": statistics.median(closures) if closures else None,
+    }
+    print("\n| cell | noise | seed | decision | effect | strength | closure |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        st = None if r["strength"] is None else round(r["strength"], 3)
+        print(f"| {r['cell']} | {r['noise']:g} | {r['seed']} | {r['decision']} | {r['effect'] or ''} | "
+              f"{st} | {r['gap_closure']} |")  # fmt: skip
+    print(json.dumps(summary, indent=1))
+    out = ROOT / "benchmarks/out/discrepancy_tier_b.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"rows": rows, "summary": summary}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
