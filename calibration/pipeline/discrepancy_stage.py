@@ -42,20 +42,14 @@ __all__ = ["analyse", "baseline", "confirm_names", "confirm_point", "load_setup"
 
 
 def _write_json(path: Path, data: dict) -> Path:
+    from calibration.discrepancy.workflow import _json_default
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     tmp.write_text(json.dumps(data, indent=1, default=_json_default))
     os.replace(tmp, path)
     return path
-
-
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    raise TypeError(f"not JSON-serialisable: {type(o)}")
 
 
 def load_setup(path, root: Path | None = None) -> tuple[DiscrepancySetup, dict]:

@@ -11,13 +11,13 @@ from calibration.pipeline import discrepancy_stage as stage  # noqa: E402
 sm = snakemake  # noqa: F821
 root = Path(sm.params.root)
 setup, analysis = stage.load_setup(sm.input.setup, root)
-design = Path("results/discrepancy/design")
+design = Path("results/discrepancy")  # design_point writes design/pNN.nc below it
 step = sm.params.step
 if step == "design":
     print(stage.design_point(setup, design, int(sm.wildcards.dpoint[1:]), log=log))
     sys.exit(0)
 case = Path(f"results/discrepancy/{sm.wildcards.dcase}")
-measured = Path(sm.input.measured[0]).parent
+measured = Path(sm.input.measured[0]).parent if hasattr(sm.input, "measured") else None
 if step == "baseline":
     print(stage.baseline(setup, design, measured, analysis, case))
 elif step == "probe":
