@@ -62,7 +62,9 @@ def test_hidden_wall_friction_is_named_added_and_confirmed(model_dir, tmp_path):
     before, after = v["gap_before"]["all"]["overall"]["D"], v["gap_after"]["all"]["overall"]["D"]
     assert after < 0.5 * before  # the held-out gap shrinks by half or more
     conf = v["confirmation"]
-    assert conf["usable"] == 3 and conf["effects"]["wall_friction"] == pytest.approx(s["value"])
+    # the confirmation runs take the final model's strength (the last refit), the verdict reports
+    # the naming iteration's estimate: the same up to the fits' tolerance
+    assert conf["usable"] == 3 and conf["effects"]["wall_friction"] == pytest.approx(s["value"], rel=0.01)
     # the real DEM runs with the named effect close the transmission-ratio gap (S6)
     b, a = conf["gap_before"]["all"]["segments"]["S6"]["D"], conf["gap_after"]["all"]["segments"]["S6"]["D"]
     assert a < b
