@@ -65,7 +65,7 @@ def discrepancy(args) -> int:
     out = Path(args.output)
     try:
         verdict = run_all(_root_path(args.setup), args.measured, out, root=ROOT,
-                          log=None if args.quiet else sys.stdout)  # fmt: skip
+                          log=None if args.quiet else sys.stdout, jobs=args.jobs)  # fmt: skip
     except ValueError as err:
         return _err(str(err), 2)
     try:
@@ -103,5 +103,7 @@ def add_parsers(sub, positive_int) -> None:
     d.add_argument("--setup", default=DEFAULT_SETUP,
                    help=f"discrepancy set-up YAML (default {DEFAULT_SETUP})")
     d.add_argument("-o", "--output", required=True, metavar="OUT", help="output folder (verdict.json, runs)")
+    d.add_argument("-j", "--jobs", type=positive_int, default=1,
+                   help="DEM runs at a time (default 1)")
     d.add_argument("-q", "--quiet", action="store_true")
     d.set_defaults(func=discrepancy)

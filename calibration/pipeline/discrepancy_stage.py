@@ -270,22 +270,29 @@ def _overall(gap: dict) -> float:
     return float(gap["all"]["overall"]["D"])
 
 
-def run_all(setup_path, measured_dir, out, root: Path | None = None, design_out=None, log=None) -> dict:
+def _each(fn, setup: DiscrepancySetup, folder: Path, keys: list, log, jobs: int) -> None:
+    """``fn(setup, folder, key, log)`` for every key, ``jobs`` at a time (each DEM run is its own
+    ``python -m dem press`` process, so threads suffice here)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=max(1, min(jobs, len(keys)))) as pool:
+        list(pool.map(lambda key: fn(setup, folder, key, log), keys))
+
+
+def run_all(setup_path, measured_dir, out, root: Path | None = None, design_out=None, log=None,
+            jobs: int = 1) -> dict:  # fmt: skip
     """Every step in order (``tabletdem discrepancy``); resumes from the files in ``out``.
     ``design_out``: where the base-model design runs are (default ``out``; data sets analysed
-    with one set-up can share them)."""
+    with one set-up can share them); ``jobs``: DEM runs at a time."""
     setup, analysis = load_setup(setup_path, root)
     out = Path(out)
     design_out = out if design_out is None else Path(design_out)
     _measured(measured_dir)  # a bad data set fails before any DEM run
-    for i in range(setup.n_design):
-        design_point(setup, design_out, i, log)
+    _each(design_point, setup, design_out, list(range(setup.n_design)), log, jobs)
     baseline(setup, design_out, measured_dir, analysis, out)
-    for name in probe_names(setup):
-        probe_point(setup, probe_dir(setup, design_out, out), name, log)
+    _each(probe_point, setup, probe_dir(setup, design_out, out), probe_names(setup), log, jobs)
     analyse(setup, design_out, measured_dir, analysis, out)
-    for name in confirm_names(setup):
-        confirm_point(setup, out, name, log)
+    _each(confirm_point, setup, out, confirm_names(setup), log, jobs)
     return verdict(setup, measured_dir, analysis, out, design_out)
 
 

@@ -42,7 +42,6 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
         "max_pressure": float(np.max(p)) if p.size else math.nan,
         "n_particles": float(ds.sizes["particle"]),
         "n_bonds": float(ds["n_bonds"]),
-        "wall_time": float(ds["wall_time"]),
     }
     t0, nb = float(ds["compaction_start_time"]), c["intact_bonds"]
     try:
@@ -359,7 +358,7 @@ def study_dataset(runs: dict, settings: dict) -> xr.Dataset:
         "study_case": (("study_run",), [k[1] for k in keys]),
         "study_seed": (("study_run",), np.array([k[2] for k in keys], np.int64), {"units": "1"}),
     }
-    units = {"hardness": "N", "tensile_strength": "Pa", "max_pressure": "Pa", "wall_time": "s"}
+    units = {"hardness": "N", "tensile_strength": "Pa", "max_pressure": "Pa"}
     for name in sorted({n for m in metrics.values() for n in m}):
         u = units.get(
             name,

@@ -19,12 +19,10 @@ import xarray as xr
 
 from dem.analysis.break_detection import detect_break
 from dem.analysis.tablet_strength import fell_newton_tensile_strength, pitt_tensile_strength
-from dem.press.hardness import AXIS_TO_X, LOWER_PLATE, UPPER_PLATE
+from dem.press.hardness import UPPER_PLATE, tester
 from dem.press.records import STAGES, PressRecorder
 from dem.press.snapshots import solid_fraction_map
-from dem.press.stages import PressRun, compact, eject, rest, settle, tablet_extent, unload
-from dem.transform import transformed_copy
-from dem.walls import Plane, Prescribed
+from dem.press.stages import PressRun, compact, eject, rest, settle, unload
 
 from .statistics import arch_fit, strong_fabric_zz
 
@@ -162,28 +160,7 @@ def hardness_with_frames(
     """:func:`dem.press.hardness.hardness_test` with strong-network frames (see module doc).
     Returns the curve, frames, hardness and tensile strength, the break log of the test (turned
     frame: the tablet centre at the origin, loading along z, tablet axis x) and ``broke``."""
-    lo = (sim.positions - sim.radii[:, None]).min(0)
-    hi = (sim.positions + sim.radii[:, None]).max(0)
-    centre = 0.5 * (lo + hi)
-    ext = tablet_extent(sim, tool)
-    turned = sim.positions @ AXIS_TO_X.T
-    gap = 0.05 * float(sim.radii.min())
-    zmin, zmax = float((turned[:, 2] - sim.radii).min()), float((turned[:, 2] + sim.radii).max())
-    shift = -(AXIS_TO_X @ centre)
-    inter = dict(tool.interactions or {})
-    down = Prescribed.constant((0, 0, -plate_speed), sim.time)
-    lower = Plane(
-        LOWER_PLATE,
-        tool.material,
-        inter,
-        Prescribed.fixed(),
-        point=(0, 0, zmin + shift[2] - gap),
-        normal=(0, 0, 1),
-    )
-    upper = Plane(
-        UPPER_PLATE, tool.material, inter, down, point=(0, 0, zmax + shift[2] + gap), normal=(0, 0, -1)
-    )
-    test = transformed_copy(sim, AXIS_TO_X, shift, [lower, upper])
+    test, ext = tester(sim, tool, plate_speed)
     radius = 0.5 * ext["diameter"]
     travel = float(max_travel if max_travel is not None else 0.5 * ext["diameter"])
     span = 0.01 * ext["diameter"]

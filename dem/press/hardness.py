@@ -25,19 +25,10 @@ LOWER_PLATE, UPPER_PLATE = "lower_plate", "upper_plate"
 AXIS_TO_X = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # z -> x, x -> -z
 
 
-def hardness_test(sim, tool: Tooling, plate_speed: float, max_travel: float | None = None,
-                  drop_fraction: float = 0.25, sample_every: int = 20, interactions=None,
-                  min_drop_span: float | None = None) -> dict:  # fmt: skip
-    """Turn the tablet of ``sim`` and crush it; returns the curve and the results.
-
-    ``plate_speed`` [m s-1]; ``max_travel`` [m] of the upper plate (default half the tablet
-    diameter); ``sample_every`` steps between force samples; ``min_drop_span`` [m] of travel
-    over which the drop must last (default 1 % of the diameter: contact flicker is no break).
-    Raises ProtocolError (with the curve in ``error.curve``) when the tablet does not break
-    within the travel.
-    """
-    if not plate_speed > 0:
-        raise ProtocolError(f"hardness plate_speed must be > 0 m/s, got {plate_speed!r}")
+def tester(sim, tool: Tooling, plate_speed: float, interactions=None):
+    """The tablet of ``sim`` turned onto its side (axis along x, loading along z, centre at the
+    origin) between two plates, the upper one moving down at ``plate_speed`` [m s-1]; returns the
+    new simulation and the tablet extent of ``sim`` (:func:`tablet_extent`)."""
     lo = (sim.positions - sim.radii[:, None]).min(0)
     hi = (sim.positions + sim.radii[:, None]).max(0)
     centre = 0.5 * (lo + hi)
@@ -53,7 +44,23 @@ def hardness_test(sim, tool: Tooling, plate_speed: float, max_travel: float | No
                   point=(0, 0, zmin + shift[2] - gap), normal=(0, 0, 1))  # fmt: skip
     upper = Plane(UPPER_PLATE, tool.material, inter, down, point=(0, 0, zmax + shift[2] + gap),
                   normal=(0, 0, -1))  # fmt: skip
-    test = transformed_copy(sim, AXIS_TO_X, shift, [lower, upper])
+    return transformed_copy(sim, AXIS_TO_X, shift, [lower, upper]), ext
+
+
+def hardness_test(sim, tool: Tooling, plate_speed: float, max_travel: float | None = None,
+                  drop_fraction: float = 0.25, sample_every: int = 20, interactions=None,
+                  min_drop_span: float | None = None) -> dict:  # fmt: skip
+    """Turn the tablet of ``sim`` and crush it; returns the curve and the results.
+
+    ``plate_speed`` [m s-1]; ``max_travel`` [m] of the upper plate (default half the tablet
+    diameter); ``sample_every`` steps between force samples; ``min_drop_span`` [m] of travel
+    over which the drop must last (default 1 % of the diameter: contact flicker is no break).
+    Raises ProtocolError (with the curve in ``error.curve``) when the tablet does not break
+    within the travel.
+    """
+    if not plate_speed > 0:
+        raise ProtocolError(f"hardness plate_speed must be > 0 m/s, got {plate_speed!r}")
+    test, ext = tester(sim, tool, plate_speed, interactions)
     travel = float(max_travel if max_travel is not None else 0.5 * ext["diameter"])
     span = float(min_drop_span if min_drop_span is not None else 0.01 * ext["diameter"])
     z0 = float(test.wall_position(UPPER_PLATE)[2])

@@ -1,5 +1,5 @@
 """The discrepancy workflow end to end on data from the DEM engine (marker ``workflow``; 20 press
-runs of ~150 primaries, about 8-9 minutes on one core).
+runs of ~150 primaries, about 8-9 minutes on one core; the runs go two at a time, ``JOBS``).
 
 The measured data sets in ``tests/data/discrepancy/`` were made by ``tabletdem synthesize``
 (their ``metadata.yaml`` holds the command's effects, seeds and noise) with finer primaries
@@ -26,6 +26,7 @@ pytestmark = pytest.mark.workflow
 ROOT = Path(__file__).resolve().parents[2]
 SETUP = ROOT / "config/discrepancy/micro.yaml"
 DATA = ROOT / "tests/data/discrepancy"
+JOBS = 2  # DEM runs at a time (processes): the CI machine has two cores
 
 
 @pytest.fixture(scope="module")
@@ -35,10 +36,8 @@ def model_dir(tmp_path_factory):
 
 def _analyse(name: str, model_dir: Path, out: Path) -> dict:
     setup, analysis = stage.load_setup(SETUP, ROOT)
-    for i in range(setup.n_design):
-        stage.design_point(setup, model_dir, i)
-    for probe in stage.probe_names(setup):
-        stage.probe_point(setup, model_dir, probe)
+    stage._each(stage.design_point, setup, model_dir, list(range(setup.n_design)), None, JOBS)
+    stage._each(stage.probe_point, setup, model_dir, stage.probe_names(setup), None, JOBS)
     stage.baseline(setup, model_dir, DATA / name, analysis, out)
     return stage.analyse(setup, model_dir, DATA / name, analysis, out)
 
@@ -55,7 +54,8 @@ def test_the_bundled_data_are_what_their_metadata_say():
 
 
 def test_hidden_wall_friction_is_named_added_and_confirmed(model_dir, tmp_path):
-    v = stage.run_all(SETUP, DATA / "micro_wall_friction", tmp_path, root=ROOT, design_out=model_dir)
+    data = DATA / "micro_wall_friction"
+    v = stage.run_all(SETUP, data, tmp_path, root=ROOT, design_out=model_dir, jobs=JOBS)
     assert v["decision"] == "named" and v["effect"] == "wall_friction", v["reason"]
     s = v["strength"]
     assert 0.0 < s["low"] < s["value"] < s["high"] <= 0.8

@@ -11,7 +11,10 @@ One workflow run on SLURM, in two invocations:
 2. with the file gone, the rerun does that DEM job and the rest of the pipeline, and none of the
    finished DEM jobs again.
 Then: every DEM run was its own SLURM job (the job ids the run files record, and sacct), and
-results/dataset.nc equals that of a local run of the same config (tiny.yaml, --cores 2).
+results/dataset.nc equals that of a local run of the same config (--cores 2).
+
+The config is tiny.yaml without its studies (the calibration DAG only: the studies' jobs are the
+same rules on either executor, and tests/workflow/test_workflow.py runs them).
 """
 
 from __future__ import annotations
@@ -24,13 +27,14 @@ import types
 from pathlib import Path
 
 import pytest
+import yaml
 from test_workflow import ROOT, SNAKEMAKE, _validate, config_of, job_counts, snakemake
 
 from calibration.pipeline.dem_stage import estimate_wall_time, run_config
 
 SCRIPT = ROOT / "workflow" / "cluster" / "slurm_local.sh"
 TEMPLATE = ROOT / "data" / "reference" / "templates" / "pgs.yaml"
-TINY = str(ROOT / "config" / "tiny.yaml")
+TINY = ROOT / "config" / "tiny.yaml"
 BLOCKED = "train002"  # the design point whose first DEM job fails
 
 
@@ -94,12 +98,22 @@ def cluster():
         subprocess.run(["bash", str(SCRIPT), "stop"], check=True, timeout=300)
 
 
-def snakemake_slurm(work: Path) -> subprocess.CompletedProcess:
+@pytest.fixture(scope="module")
+def calibration_config(tmp_path_factory) -> str:
+    """tiny.yaml with the studies off, as a file both runs use."""
+    cfg = yaml.safe_load(TINY.read_text())
+    cfg["studies"] = {**cfg.get("studies", {}), "enabled": False}
+    path = tmp_path_factory.mktemp("config") / "tiny_calibration.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return str(path)
+
+
+def snakemake_slurm(work: Path, configfile: str) -> subprocess.CompletedProcess:
     """The tiny config on SLURM in ``work``, bounded: SIGINT first (the plugin can ignore
     SIGTERM while it waits for jobs it lost track of), then KILL."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
     bound = ["timeout", "-s", "INT", "-k", "30", str(TIMEOUT)]
-    args = ["--configfile", TINY, "--replace-workflow-config", "--directory", str(work)]
+    args = ["--configfile", configfile, "--replace-workflow-config", "--directory", str(work)]
     cmd = [*bound, SNAKEMAKE, "-s", str(ROOT / "Snakefile"), *SLURM_ARGS, *args]
     proc = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True, timeout=TIMEOUT + 60)
     assert proc.returncode != 124, f"snakemake on SLURM timed out after {TIMEOUT} s:\n{proc.stderr[-4000:]}"
@@ -121,26 +135,26 @@ def sacct_jobs(job_ids) -> dict:
 
 
 @pytest.fixture(scope="module")
-def local_run(tmp_path_factory):
+def local_run(calibration_config, tmp_path_factory):
     work = tmp_path_factory.mktemp("tiny_local")
-    snakemake("--cores", "2", "--configfile", TINY, "--replace-workflow-config", "--directory", str(work),
-              timeout=900)  # fmt: skip
+    snakemake("--cores", "2", "--configfile", calibration_config, "--replace-workflow-config",
+              "--directory", str(work), timeout=900)  # fmt: skip
     return work
 
 
 @pytest.fixture(scope="module")
-def slurm_run(cluster, tmp_path_factory):
+def slurm_run(cluster, calibration_config, tmp_path_factory):
     """Both invocations: ``work``, ``failed`` and ``rerun`` (the processes), and what the first
     one left: ``runs = {run file: (mtime_ns, attrs)}`` and ``dataset`` (whether it exists)."""
     work = tmp_path_factory.mktemp("tiny_slurm")
     blocker = work / "results" / "dem" / "pgs" / f"{BLOCKED}.work"
     blocker.parent.mkdir(parents=True)
     blocker.write_text("a file where the run's work folder belongs\n")
-    failed = snakemake_slurm(work)
+    failed = snakemake_slurm(work, calibration_config)
     runs = {p: (p.stat().st_mtime_ns, run_attrs(p)) for p in (work / "results" / "dem" / "pgs").glob("*.nc")}
     dataset = (work / "results" / "dataset.nc").exists()
     blocker.unlink()
-    rerun = snakemake_slurm(work)
+    rerun = snakemake_slurm(work, calibration_config)
     return types.SimpleNamespace(work=work, failed=failed, rerun=rerun, runs=runs, dataset=dataset)
 
 

@@ -269,6 +269,8 @@ def test_tiny_config_end_to_end_dataset(tiny_run):
             assert ds[name].dims == dims, name
             assert ds[name].attrs["units"] == units, name
         assert ds["pressure"].attrs["units"] == "Pa"
+        # same config and seeds give the same dataset: no wall-clock figures in it
+        assert not [n for n in ds.variables if "wall" in str(n)], list(ds.variables)
         for name, var in ds.variables.items():
             if var.dtype.kind in "fiu":
                 assert "units" in var.attrs and "long_name" in var.attrs, name
