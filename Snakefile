@@ -24,6 +24,18 @@ include: "workflow/rules/report.smk"
 include: "workflow/rules/discrepancy.smk"
 
 
+# Short bookkeeping steps run where snakemake runs, never as cluster jobs (on SLURM every job
+# waits for a queue slot, a workflow start-up in the job and the executor's next status check).
+localrules:
+    sample_design,
+    gather_responses,
+    compare_verification,
+    collect_dataset,
+    plot_material,
+    write_summary,
+    study_findings,
+
+
 rule all:
     input:
         get_final_outputs(),

@@ -27,14 +27,20 @@ import types
 from pathlib import Path
 
 import pytest
-import yaml
-from test_workflow import ROOT, SNAKEMAKE, _validate, config_of, job_counts, snakemake
+from test_workflow import (
+    ROOT,
+    SNAKEMAKE,
+    _validate,
+    config_of,
+    job_counts,
+    snakemake,
+    write_calibration_config,
+)
 
 from calibration.pipeline.dem_stage import estimate_wall_time, run_config
 
 SCRIPT = ROOT / "workflow" / "cluster" / "slurm_local.sh"
 TEMPLATE = ROOT / "data" / "reference" / "templates" / "pgs.yaml"
-TINY = ROOT / "config" / "tiny.yaml"
 BLOCKED = "train002"  # the design point whose first DEM job fails
 
 
@@ -100,12 +106,7 @@ def cluster():
 
 @pytest.fixture(scope="module")
 def calibration_config(tmp_path_factory) -> str:
-    """tiny.yaml with the studies off, as a file both runs use."""
-    cfg = yaml.safe_load(TINY.read_text())
-    cfg["studies"] = {**cfg.get("studies", {}), "enabled": False}
-    path = tmp_path_factory.mktemp("config") / "tiny_calibration.yaml"
-    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-    return str(path)
+    return write_calibration_config(tmp_path_factory.mktemp("config"))
 
 
 def snakemake_slurm(work: Path, configfile: str) -> subprocess.CompletedProcess:
@@ -136,6 +137,11 @@ def sacct_jobs(job_ids) -> dict:
 
 @pytest.fixture(scope="module")
 def local_run(calibration_config, tmp_path_factory):
+    """A local run of the same config (--cores 2): the one the default suite made and kept under
+    $TABLETDEM_LOCAL_REFERENCE (.ci/run sets it; tests/workflow/test_workflow.py), else one made here."""
+    keep = os.environ.get("TABLETDEM_LOCAL_REFERENCE")
+    if keep and (Path(keep) / "results" / "dataset.nc").is_file():
+        return Path(keep)
     work = tmp_path_factory.mktemp("tiny_local")
     snakemake("--cores", "2", "--configfile", calibration_config, "--replace-workflow-config",
               "--directory", str(work), timeout=900)  # fmt: skip

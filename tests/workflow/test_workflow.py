@@ -1,7 +1,12 @@
 """The Snakemake workflow: lint, dry runs of the default and paper configs (the expected jobs),
 config validation, the SLURM profile, and the tiny config end to end (results/dataset.nc:
 variables, units, dimensions; a second invocation has nothing to do; a lost run file is the
-only DEM job a rerun does; the Snakemake report)."""
+only DEM job a rerun does; the Snakemake report).
+
+The tiny run is made in two invocations in one folder: the calibration DAG alone (tiny.yaml
+with the studies off; its dataset is the local reference of tests/workflow/test_slurm.py, kept
+under $TABLETDEM_LOCAL_REFERENCE when that is set), then tiny.yaml itself, which adds the studies
+and must redo no calibration job."""
 
 from __future__ import annotations
 
@@ -40,6 +45,25 @@ def snakemake(*args, cwd=ROOT, timeout=600, check=True) -> subprocess.CompletedP
             f"{proc.stderr[-4000:]}"
         )
     return proc
+
+
+def write_calibration_config(folder: Path) -> str:
+    """tiny.yaml with the studies off (the calibration DAG alone) as ``folder/tiny_calibration.yaml``."""
+    cfg = yaml.safe_load((ROOT / "config" / "tiny.yaml").read_text())
+    cfg["studies"] = {**cfg.get("studies", {}), "enabled": False}
+    path = Path(folder) / "tiny_calibration.yaml"
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return str(path)
+
+
+def keep_local_reference(work: Path, keep: Path) -> None:
+    """The dataset and the DEM run files of a finished local run, copied into ``keep`` (same
+    layout, each file under a temporary name first)."""
+    for src in [work / "results" / "dataset.nc", *sorted((work / "results" / "dem").glob("*/*.nc"))]:
+        dst = keep / src.relative_to(work)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src, dst.with_suffix(".part"))
+        dst.with_suffix(".part").replace(dst)
 
 
 def job_counts(text: str) -> dict:
@@ -208,22 +232,32 @@ def test_slurm_profile_names_real_options_and_rules():
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("tiny_workflow")
-    args = (
-        "--configfile",
-        str(ROOT / "config" / "tiny.yaml"),
-        "--replace-workflow-config",
-        "--directory",
-        str(work),
-    )
+    where = ("--replace-workflow-config", "--directory", str(work))
+    calibration = write_calibration_config(tmp_path_factory.mktemp("config"))
+    first = snakemake("--cores", "2", "--configfile", calibration, *where, timeout=900)
+    if os.environ.get("TABLETDEM_LOCAL_REFERENCE"):
+        keep_local_reference(work, Path(os.environ["TABLETDEM_LOCAL_REFERENCE"]))
+    args = ("--configfile", str(ROOT / "config" / "tiny.yaml"), *where)
     proc = snakemake("--cores", "2", *args, timeout=900)
-    return work, args, proc
+    return work, args, proc, first
+
+
+@pytest.mark.workflow
+def test_adding_the_studies_redoes_no_calibration_job(tiny_run):
+    _, _, proc, first = tiny_run
+    before, after = job_counts(first.stdout + first.stderr), job_counts(proc.stdout + proc.stderr)
+    assert "run_study_case" not in before and before["run_dem"] == 7, before
+    assert after["run_study_case"] == 9 and after["collect_dataset"] == 1, after
+    calibration = {"sample_design", "run_dem", "gather_responses", "fit_surrogate", "optimise_parameters",
+                   "run_verification", "compare_verification"}  # fmt: skip
+    assert not calibration & set(after), after
 
 
 @pytest.mark.workflow
 def test_tiny_config_end_to_end_dataset(tiny_run):
     import xarray as xr
 
-    work, _, _ = tiny_run
+    work, *_ = tiny_run
     cfg = _validate(config_of("tiny.yaml"))
     n_points = cfg["design"]["n_train"] + cfg["design"]["n_test"]
     with xr.open_dataset(work / "results" / "dataset.nc") as ds:
@@ -289,7 +323,7 @@ def test_tiny_config_end_to_end_studies(tiny_run):
     in the dataset, the table and the figures in the report."""
     import xarray as xr
 
-    work, _, _ = tiny_run
+    work, *_ = tiny_run
     with xr.open_dataset(work / "results" / "dataset.nc") as ds:
         failed = json.loads(ds.attrs["study_failed_runs"])  # a stopped run is reported, not fatal
         assert ds.sizes["study_run"] + len(failed) == 9 and len(failed) <= 1, failed
@@ -308,7 +342,7 @@ def test_tiny_config_end_to_end_studies(tiny_run):
 
 @pytest.mark.workflow
 def test_tiny_config_second_invocation_has_nothing_to_do(tiny_run):
-    work, args, _ = tiny_run
+    work, args, *_ = tiny_run
     proc = snakemake("-n", *args)
     assert "Nothing to be done" in proc.stdout + proc.stderr
 
@@ -317,7 +351,7 @@ def test_tiny_config_second_invocation_has_nothing_to_do(tiny_run):
 def test_tiny_config_rerun_redoes_only_the_missing_run(tiny_run, tmp_path):
     """As after an interruption: the dataset, the responses and one run file are missing. The
     dry run plans that one DEM job (and what depends on it), no other DEM job, no design."""
-    work, args, _ = tiny_run
+    work, args, *_ = tiny_run
     lost = [work / "results" / p for p in ("dataset.nc", "responses/pgs.nc", "dem/pgs/train001.nc")]
     for k, path in enumerate(lost):
         path.rename(tmp_path / str(k))
@@ -332,7 +366,7 @@ def test_tiny_config_rerun_redoes_only_the_missing_run(tiny_run, tmp_path):
 
 @pytest.mark.workflow
 def test_tiny_config_report(tiny_run):
-    work, args, _ = tiny_run
+    work, args, *_ = tiny_run
     snakemake("--report", str(work / "report.html"), *args)
     assert (work / "report.html").stat().st_size > 10_000
 

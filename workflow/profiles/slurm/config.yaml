@@ -7,7 +7,8 @@
 # here or on the command line (--default-resources slurm_partition=... slurm_account=...; that
 # replaces the whole default-resources list, so repeat runtime and mem_mb there).
 # Each DEM run (run_dem, run_verification) is one SLURM job with its own threads, memory and
-# time limit; everything else is small and short. A job that hits its limit loses nothing but
+# time limit; the bookkeeping rules run locally (the Snakefile's localrules), the surrogate fit and
+# the optimiser are short jobs. A job that hits its limit loses nothing but
 # itself: its press run resumes from the last finished stage (results/dem/<m>/<p>.work/) when
 # the workflow is started again (or retried, see `retries`).
 executor: slurm
@@ -47,6 +48,4 @@ set-resources:
     mem_mb: 4000
   optimise_parameters:
     runtime: 60
-    mem_mb: 4000
-  collect_dataset:
     mem_mb: 4000
