@@ -13,7 +13,7 @@ import copy
 import os
 from pathlib import Path
 
-__all__ = ["FIGURES", "summary_markdown", "write_figures", "write_report"]
+__all__ = ["FIGURES", "dataset_markdown", "summary_markdown", "write_figures", "write_report"]
 
 FIGURES = ("discrepancy_map", "residuals", "candidates", "measured_vs_simulated", "confirmation")
 
@@ -79,6 +79,49 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
     for seg, m in (verdict.get("discrepancy_map") or {}).items():
         lines.append(f"| {seg} | {_f(m.get('chi2_per_n'))} | {_f(m.get('bias'))} | {_f(m.get('p'))} |")
+    return "\n".join(lines) + "\n"
+
+
+def dataset_markdown(ds, figure_dir: str = "discrepancy") -> str:
+    """The discrepancy section of the workflow summary from the ``disc_*`` variables of the
+    collected dataset (:func:`calibration.pipeline.discrepancy_stage.verdict_dataset`): one row
+    per case, the candidates' scores, and links to each case's figures under ``figure_dir``
+    (relative to the summary)."""
+    import numpy as np
+
+    def num(var, case, fmt=".3g"):
+        x = float(ds[var].sel(dcase=case))
+        return "n/a" if not np.isfinite(x) else format(x, fmt)
+
+    confirmed = {1: "yes", 0: "no", -1: "n/a"}
+    lines = ["## Discrepancy", "",
+             "What the base model (every candidate effect off) misses in each measured data set, the "
+             "effect named for it and the held-out excess discrepancy D (1 = noise level) before "
+             "and after adding it: the linearised DEM model, then real DEM runs.", "",
+             "| case | decision | effect | strength [interval] | D model before -> after | "
+             "D DEM runs before -> after | DEM confirms |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    cases = [str(c) for c in ds["dcase"].values]
+    for c in cases:
+        eff = str(ds["disc_effect"].sel(dcase=c).values) or "-"
+        lo, hi = num("disc_strength_low", c), num("disc_strength_high", c)
+        strength = f"{num('disc_strength', c)} [{lo}, {hi}]" if eff != "-" else "-"
+        lines.append(f"| {c} | {ds['disc_decision'].sel(dcase=c).values} | {eff} | {strength} | "
+                     f"{num('disc_gap_before', c)} -> {num('disc_gap_after', c)} | "
+                     f"{num('disc_dem_gap_before', c)} -> {num('disc_dem_gap_after', c)} | "
+                     f"{confirmed[int(ds['disc_confirmed'].sel(dcase=c))]} |")  # fmt: skip
+    cands = [str(k) for k in ds["candidate"].values]
+    lines += ["", "| case | candidate | testable | score | LR | p | MDE |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    for c in cases:
+        for k in cands:
+            sel = {"dcase": c, "candidate": k}
+            t = "yes" if int(ds["disc_candidate_testable"].sel(sel)) else "no"
+            vals = [float(ds[f"disc_candidate_{v}"].sel(sel)) for v in ("score", "lr", "p_value", "mde")]
+            cells = " | ".join(_f(v) if np.isfinite(v) else "n/a" for v in vals)
+            lines.append(f"| {c} | {k} | {t} | {cells} |")
+    for c in cases:
+        lines += ["", f"{c}: " + ", ".join(f"[{f}]({figure_dir}/{c}/{f}.png)" for f in FIGURES)]
     return "\n".join(lines) + "\n"
 
 

@@ -227,4 +227,8 @@ def summary_text(ds: xr.Dataset) -> str:
         from calibration.studies.findings import findings_markdown
 
         out.append(findings_markdown(ds))
+    if "disc_decision" in ds:  # the discrepancy cases (calibration.pipeline.discrepancy_stage)
+        from calibration.discrepancy_report import dataset_markdown
+
+        out.append(dataset_markdown(ds))
     return "\n".join(out)

@@ -204,3 +204,33 @@ def test_dem_model_reproduces_a_linear_effect_and_carries_the_seed_scatter():
     # the seed offsets 0.01 seed (seeds -1, 0, 1) give a loading variance of 1e-4 per entry
     assert np.all(cov[loading] >= 0.9e-4)
     assert np.all(cov[loading] <= 1.5e-4)
+
+
+def _gap(d):
+    return {"all": {"overall": {"D": d}}}
+
+
+def test_summary_section_shows_each_case_from_the_dataset():
+    """The workflow summary's discrepancy section is drawn from the dataset's disc_* variables:
+    a named case with its interval and both gaps, a `none` case without a strength."""
+    from calibration.discrepancy_report import FIGURES, dataset_markdown
+    from calibration.pipeline.discrepancy_stage import verdict_dataset
+
+    cands = {"wall_friction": {"score": 9.1, "identifiability": 0.9, "LR": 106.0, "p_value": 0.001,
+                               "mde": 0.05, "testable": True},
+             "rate": {"testable": False}}  # fmt: skip
+    seg = {"S1": {"chi2_per_n": 1.2, "p": 0.3}}
+    named = {"decision": "named", "effect": "wall_friction", "strength": {"value": 0.355, "low": 0.285,
+             "high": 0.424}, "gap_before": _gap(1.33), "gap_after": _gap(0.5), "candidates": cands,
+             "discrepancy_map": seg, "confirmation": {"confirmed": True, "gap_before": _gap(3.09),
+                                                      "gap_after": _gap(2.52)}}  # fmt: skip
+    none = {"decision": "none", "effect": None, "strength": None, "gap_before": _gap(0.9),
+            "gap_after": _gap(0.9), "candidates": cands, "discrepancy_map": seg,
+            "confirmation": {"confirmed": None}}  # fmt: skip
+    text = dataset_markdown(verdict_dataset({"hidden": named, "clean": none}))
+    rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if "->" in line}
+    expect = "| named | wall_friction | 0.355 [0.285, 0.424] | 1.33 -> 0.5 | 3.09 -> 2.52 | yes |"
+    assert expect in rows["hidden"]
+    assert "| none | - | - | 0.9 -> 0.9 | n/a -> n/a | n/a |" in rows["clean"]
+    assert "| hidden | rate | no | n/a | n/a | n/a | n/a |" in text
+    assert all(f"(discrepancy/hidden/{f}.png)" in text for f in FIGURES)
