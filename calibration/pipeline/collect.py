@@ -65,7 +65,12 @@ def material_dataset(name: str, space, design, responses, surrogate, optimised, 
 
 
 def _fill_strings(ds: xr.Dataset) -> xr.Dataset:
-    """Object (text) variables: NaN from the outer join -> empty text."""
+    """Object (text) variables: NaN from the outer join -> empty text. Text variables lose the
+    encoding of the file they were read from: its ``dtype`` (e.g. ``<U2`` where the first
+    material's runs were all "ok") would cut longer texts when the dataset is written."""
+    for v in ds.variables.values():
+        if v.dtype.kind in "OUS":
+            v.encoding.pop("dtype", None)
     for k, v in ds.variables.items():
         if v.dtype == object:
             vals = np.array([x if isinstance(x, str) else "" for x in v.values.ravel()], object)
