@@ -10,6 +10,7 @@ confirmation runs of the final model after).
 from __future__ import annotations
 
 import copy
+import math
 import os
 from pathlib import Path
 
@@ -34,7 +35,8 @@ def write_figures(verdict: dict, directory) -> list[Path]:
 
 
 def _f(x, fmt: str = ".3g") -> str:
-    return "n/a" if x is None else format(float(x), fmt)
+    """``x`` formatted, or "n/a" where it is missing (None or NaN)."""
+    return "n/a" if x is None or not math.isfinite(float(x)) else format(float(x), fmt)
 
 
 def _overall(gap: dict | None) -> dict:
@@ -87,11 +89,9 @@ def dataset_markdown(ds, figure_dir: str = "discrepancy") -> str:
     collected dataset (:func:`calibration.pipeline.discrepancy_stage.verdict_dataset`): one row
     per case, the candidates' scores, and links to each case's figures under ``figure_dir``
     (relative to the summary)."""
-    import numpy as np
 
-    def num(var, case, fmt=".3g"):
-        x = float(ds[var].sel(dcase=case))
-        return "n/a" if not np.isfinite(x) else format(x, fmt)
+    def num(var, case):
+        return _f(ds[var].sel(dcase=case))
 
     confirmed = {1: "yes", 0: "no", -1: "n/a"}
     lines = ["## Discrepancy", "",
@@ -117,8 +117,8 @@ def dataset_markdown(ds, figure_dir: str = "discrepancy") -> str:
         for k in cands:
             sel = {"dcase": c, "candidate": k}
             t = "yes" if int(ds["disc_candidate_testable"].sel(sel)) else "no"
-            vals = [float(ds[f"disc_candidate_{v}"].sel(sel)) for v in ("score", "lr", "p_value", "mde")]
-            cells = " | ".join(_f(v) if np.isfinite(v) else "n/a" for v in vals)
+            cells = " | ".join(_f(ds[f"disc_candidate_{v}"].sel(sel)) for v in ("score", "lr", "p_value",
+                                                                                   "mde"))
             lines.append(f"| {c} | {k} | {t} | {cells} |")
     for c in cases:
         lines += ["", f"{c}: " + ", ".join(f"[{f}]({figure_dir}/{c}/{f}.png)" for f in FIGURES)]

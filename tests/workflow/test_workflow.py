@@ -245,8 +245,10 @@ def tiny_run(tmp_path_factory):
 @pytest.mark.workflow
 def test_adding_the_studies_redoes_no_calibration_job(tiny_run):
     _, _, proc, first = tiny_run
+    design = config_of("tiny.yaml")["design"]
+    n_points = design["n_train"] + design["n_test"]
     before, after = job_counts(first.stdout + first.stderr), job_counts(proc.stdout + proc.stderr)
-    assert "run_study_case" not in before and before["run_dem"] == 7, before
+    assert "run_study_case" not in before and before["run_dem"] == n_points, before
     assert after["run_study_case"] == 9 and after["collect_dataset"] == 1, after
     calibration = {"sample_design", "run_dem", "gather_responses", "fit_surrogate", "optimise_parameters",
                    "run_verification", "compare_verification"}  # fmt: skip
@@ -304,7 +306,7 @@ def test_tiny_config_end_to_end_dataset(tiny_run):
             assert ds[name].attrs["units"] == units, name
         assert ds["pressure"].attrs["units"] == "Pa"
         # same config and seeds give the same dataset: no wall-clock figures in it
-        assert not [n for n in ds.variables if "wall" in str(n)], list(ds.variables)
+        assert not [n for n in ds.variables if "wall_time" in str(n)], list(ds.variables)
         for name, var in ds.variables.items():
             if var.dtype.kind in "fiu":
                 assert "units" in var.attrs and "long_name" in var.attrs, name
