@@ -76,7 +76,9 @@ running() { # running NAME: the recorded PID is alive and is that daemon (/proc/
     f=$(pidfile "$1")
     [[ -s $f ]] || return 1
     p=$(<"$f")
-    [[ -d /proc/$p && $(cat "/proc/$p/comm" 2>/dev/null) == "$1" ]]
+    # alive (not a zombie left by a killed session) and that daemon
+    [[ -d /proc/$p && $(cat "/proc/$p/comm" 2>/dev/null) == "$1" ]] || return 1
+    [[ $(awk '{print $3}' "/proc/$p/stat" 2>/dev/null) != Z ]]
 }
 launch() { # launch NAME CMD...: CMD runs the daemon in the foreground; detach it, record its PID
     local name=$1
@@ -203,7 +205,18 @@ EOF
 do_start() {
     [[ $(id -u) == 0 ]] || die "the daemons run as root"
     command -v slurmctld >/dev/null || die "SLURM is not installed; run: $0 install"
-    if running slurmctld; then link_conf; else do_config; fi
+    if running slurmctld; then
+        link_conf
+    else
+        # A throwaway cluster: a cold start forgets the jobs, node states and accounting of an
+        # earlier run. A killed session leaves "running" jobs whose steps are gone (they keep the
+        # node busy), and job ids restart at 1, so old records in the database would answer
+        # sacct for the new jobs.
+        local i
+        for ((i = ${#DAEMONS[@]} - 1; i >= 0; i--)); do halt "${DAEMONS[i]}"; done
+        rm -rf "$BASE/state" "$BASE/mysql"
+        do_config
+    fi
     launch munged munged -F --socket="$MSOCK" --key-file="$BASE/munge/key/munge.key" \
         --seed-file="$BASE/munge/key/munged.seed" --pid-file="$BASE/munge/run/munged.pid" \
         --log-file="$BASE/log/munged.log"
@@ -231,8 +244,29 @@ do_start() {
     launch slurmctld slurmctld -D -i
     wait_for 60 slurmctld scontrol ping
     launch slurmd slurmd -D
-    node_idle() { [[ $(sinfo -h -n "$HOST" -o %t) == idle ]]; }
-    wait_for 60 "node $HOST idle" node_idle
+    # Wait for the node to be idle. A node that registered but came up down or drained (stale
+    # state, a short memory reading) is returned to service once.
+    local st n=240 resumed=
+    while ((n-- > 0)); do
+        st=$(sinfo -h -n "$HOST" -o %t 2>/dev/null) || st=
+        [[ $st == idle ]] && break
+        if [[ -z $resumed && ($st == down* || $st == drain* || $st == drng*) ]]; then
+            log "node $HOST is $st ($(sinfo -h -n "$HOST" -o %E)); resuming it"
+            scontrol update NodeName="$HOST" State=RESUME || true
+            resumed=1
+        fi
+        sleep 0.5
+    done
+    if [[ $st != idle ]]; then
+        log "node state: ${st:-unknown} ($(sinfo -h -n "$HOST" -o %E 2>&1))"
+        scontrol show node "$HOST" >&2 || true
+        squeue >&2 || true
+        log "last lines of slurmctld.log:"
+        tail -n 25 "$BASE/log/slurmctld.log" >&2 || true
+        log "last lines of slurmd.log:"
+        tail -n 25 "$BASE/log/slurmd.log" >&2 || true
+        die "timed out waiting for node $HOST idle (120 s)"
+    fi
     registered() { sacctmgr -n -P list cluster format=cluster,controlhost | grep -q "^$CLUSTER|."; }
     wait_for 60 "cluster $CLUSTER registered in slurmdbd" registered
     sinfo
