@@ -316,12 +316,20 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 "claim": "outer shape has no significant effect (equivalent)",
                 "agrees": _tost_verdict(te),
                 "n": sum(len(g) for g in groups),
-                "detail": f"margin {te['margin'] * 1e3:.3g} mN; largest |difference| "
+                "detail": _too_few_note(te["too_few"])
+                + f"margin {te['margin'] * 1e3:.3g} mN; largest |difference| "
                 f"{te['max_abs_difference'] * 1e3:.3g} mN; means [mN]: "
                 + ", ".join(f"{c} {np.mean(g) * 1e3:.3g}" for c, g in zip(shapes, groups, strict=True)),
             }
         )
     return rows
+
+
+def _too_few_note(names: list) -> str:
+    """The detail's lead when some shapes have fewer than two usable runs (TOST p is then NaN)."""
+    if not names:
+        return ""
+    return f"too few runs (< 2) for {', '.join(names)}: their pairs untested, p undefined; "
 
 
 def _tost_verdict(te: dict) -> str:

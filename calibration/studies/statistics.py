@@ -271,8 +271,9 @@ def tost_equivalence(groups, names, margin_fraction: float, alpha: float = 0.05)
     +-``margin_fraction`` x the pooled mean of all groups.  Equivalence of all groups
     (intersection-union: every pair must pass, no multiplicity correction) when the largest
     pair p-value is below ``alpha``.  Returns ``margin``, ``pooled_mean``, ``p`` (largest pair
-    p), ``equivalent``, ``max_abs_difference`` and per-pair rows (difference, its
-    (1 - 2 alpha) interval, p)."""
+    p), ``equivalent``, ``max_abs_difference``, ``too_few`` (the names of groups with fewer
+    than two finite values: their pairs cannot be tested, so ``p`` is NaN and equivalence cannot
+    be shown) and per-pair rows (difference, its (1 - 2 alpha) interval, p)."""
     gs = [np.asarray(g, float)[np.isfinite(np.asarray(g, float))] for g in groups]
     pooled = float(np.mean(np.concatenate(gs))) if any(g.size for g in gs) else math.nan
     margin = abs(margin_fraction * pooled)
@@ -305,6 +306,9 @@ def tost_equivalence(groups, names, margin_fraction: float, alpha: float = 0.05)
         "pooled_mean": pooled,
         "p": p,
         "equivalent": bool(np.isfinite(p) and p < alpha),
-        "max_abs_difference": max((abs(r["difference"]) for r in rows), default=math.nan),
+        "max_abs_difference": max(
+            (abs(r["difference"]) for r in rows if np.isfinite(r["difference"])), default=math.nan
+        ),
+        "too_few": [n for n, g in zip(names, gs, strict=True) if g.size < 2],
         "pairs": rows,
     }

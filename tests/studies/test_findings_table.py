@@ -58,3 +58,26 @@ def test_verdicts_disagree_where_the_data_do():
     assert by["F6"]["agrees"] in ("no", "inconclusive") and by["F6"]["value"] > 0.05
     assert by["F2"]["agrees"] == "no" and by["F3"]["agrees"] == "no" and by["F1"]["agrees"] == "no"
     assert not math.isnan(by["F2"]["value"])
+
+
+def test_a_shape_with_one_run_makes_f6_inconclusive_and_says_why():
+    """Equal hardness for all shapes but only one usable cylinder run: the all-pairs TOST cannot
+    be done (p NaN), so F6 is inconclusive, not 'yes', and the detail names the shape."""
+    rows = _table({"quad": 4, "triple": 3, "dual": 2, "spheroid": 1},
+                  {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1})  # fmt: skip
+    m = {}
+    for seed in (1, 2, 3):
+        for case in ("sphere", "cylinder", "cube", "rhombohedron"):
+            if case == "cylinder" and seed > 1:
+                continue
+            m[("clusters", case, seed)] = _run(1.0 + 0.01 * seed)
+        m[("mixture", "mixture", seed)] = _run(1.0)
+        for case, h in {"quad": 4, "triple": 3, "dual": 2, "spheroid": 1}.items():
+            m[("particles", case, seed)] = _run(h + 0.01 * seed)
+    f6 = [r for r in findings_table(m, _settings()) if r["finding"] == "F6"][0]
+    assert math.isnan(f6["value"]) and f6["agrees"] == "inconclusive"
+    assert "too few runs (< 2) for cylinder" in f6["detail"]
+    assert f6["n"] == 10
+    # with every shape replicated the detail says nothing of the kind
+    full = [r for k, r in rows.items() if k[0] == "F6"][0]
+    assert "too few" not in full["detail"]

@@ -158,7 +158,13 @@ def test_equivalence_at_its_margin():
     assert at["p"] == pytest.approx(0.5, abs=1e-9) and not at["equivalent"]
     same = st.tost_equivalence([base, base, base, base], list("abcd"), pooled_margin)
     assert same["equivalent"] and same["p"] < 1e-4
-    assert math.isnan(st.tost_equivalence([[1.0], [1.0]], ["a", "b"], 0.2)["p"])
+    single = st.tost_equivalence([[1.0], [1.0]], ["a", "b"], 0.2)
+    assert math.isnan(single["p"]) and not single["equivalent"] and single["too_few"] == ["a", "b"]
+    # one group of one run among replicated ones: its pairs untested, the others still are
+    part = st.tost_equivalence([base, base, [10.0]], list("abc"), pooled_margin)
+    assert part["too_few"] == ["c"] and math.isnan(part["p"]) and not part["equivalent"]
+    assert part["max_abs_difference"] == pytest.approx(0.0)
+    assert same["too_few"] == []
 
 
 def test_mean_interval():
