@@ -346,9 +346,19 @@ def _strength_log_sd(layout: Layout, cs: CurveSet) -> tuple[np.ndarray, np.ndarr
     return out, dofs
 
 
+# How far [fraction of the curve's largest pressure] the layout grid may reach past the ends of a
+# run's samples, the end value held. The grid is set by the measured curves; a force-controlled
+# model run overshoots its target pressure by a slightly different amount (seen: samples to
+# 0.1276 MPa, grid to 0.1277 MPa), which must not stop the analysis.
+END_TOLERANCE = 5e-3
+
+
 def _interp(x, y, grid, what: str) -> np.ndarray:
+    """``y(x)`` on ``grid`` (linear); the grid may pass the samples' ends by ``END_TOLERANCE`` x
+    max(x), beyond that it is an error that names both ranges [MPa]."""
     x, y = np.asarray(x, float), np.asarray(y, float)
-    if len(x) < 2 or grid.min() < x.min() - 1e-12 * abs(x.max()) or grid.max() > x.max() * (1 + 1e-12):
+    tol = END_TOLERANCE * abs(x.max()) if len(x) else 0.0
+    if len(x) < 2 or grid.min() < x.min() - tol or grid.max() > x.max() + tol:
         raise ValueError(
             f"{what}: samples span [{x.min() / 1e6:.4g}, {x.max() / 1e6:.4g}] MPa, the layout grid "
             f"needs [{grid.min() / 1e6:.4g}, {grid.max() / 1e6:.4g}] MPa"

@@ -129,3 +129,18 @@ def test_missing_observables_are_absent():
 def test_bad_layout_config_names_key(cs, cfg, match):
     with pytest.raises(ValueError, match=match):
         Layout.from_measured(cs, cfg)
+
+
+def test_interpolation_tolerates_a_slightly_shorter_run_and_no_more():
+    """A model run whose loading stops 0.08 % below the grid's top (force-control overshoot of
+    the measured curves) is read with its end value held; a run 5 % short is an error naming
+    both ranges."""
+    from calibration.discrepancy.observations import END_TOLERANCE, _interp
+
+    x = np.linspace(0.0, 0.1276e6, 50)
+    y = 2.0 * x
+    grid = np.array([0.05e6, 0.1277e6])
+    assert 0.1277 / 0.1276 - 1 < END_TOLERANCE
+    assert _interp(x, y, grid, "r").tolist() == pytest.approx([0.1e6, 2.0 * 0.1276e6])
+    with pytest.raises(ValueError, match=r"samples span \[0, 0.1276\] MPa, the layout grid needs"):
+        _interp(x, y, np.array([0.05e6, 0.134e6]), "r")
