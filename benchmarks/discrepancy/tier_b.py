@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("--finer", type=float, default=2.3e-5, help="primary radius of the data runs [m]")
     ap.add_argument("--confirm", action="store_true", help="also run the confirmation DEM runs")
     ap.add_argument("--work", default="benchmarks/out/tier_b")
+    ap.add_argument("--out", default="benchmarks/out/discrepancy_tier_b.json", help="summary JSON")
     args = ap.parse_args(argv)
     setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
     work = ROOT / args.work
@@ -56,8 +57,17 @@ def main(argv=None) -> int:
                 name = f"{cell.replace('=', '_').replace(',', '+')}_n{noise:g}_s{seed}"
                 data, out = work / "data" / name, work / "cases" / name
                 t0 = time.perf_counter()
-                synthesize(setup.template, data, effects, seed=seed, noise=noise, replicates=args.replicates,
-                           overrides={**setup.overrides, "particles.primary_radius": args.finer})  # fmt: skip
+                try:
+                    finer = {**setup.overrides, "particles.primary_radius": args.finer}
+                    synthesize(setup.template, data, effects, seed=seed, noise=noise,
+                               replicates=args.replicates, overrides=finer)  # fmt: skip
+                except RuntimeError as e:  # a data run that stopped (e.g. overlap guard): no cell
+                    rows.append({"cell": cell, "hidden": sorted(effects) or ["none"], "noise": noise,
+                                 "seed": seed, "decision": "data_failed", "effect": None, "strength": None,
+                                 "gap_closure": None, "wall_s": time.perf_counter() - t0,
+                                 "message": str(e)})  # fmt: skip
+                    print(f"{name}: data run failed: {e}", flush=True)
+                    continue
                 if args.confirm:
                     v = stage.run_all(ROOT / args.setup, data, out, root=ROOT, design_out=model)
                 else:
@@ -73,17 +83,34 @@ def main(argv=None) -> int:
                              "strength": (v.get("strength") or {}).get("value"), "gap_closure": gc,
                              "wall_s": time.perf_counter() - t0})  # fmt: skip
                 print(f"{name}: {v['decision']} {v['effect'] or ''} closure {gc}", flush=True)
-    none = [r for r in rows if r["cell"] == "none"]
-    named = [r for r in rows if r["cell"] != "none"]
-    right = [r for r in named if r["effect"] in r["hidden"]]
-    wrong = [r for r in rows if r["effect"] is not None and r["effect"] not in r["hidden"]]
+    failed = [r for r in rows if r["decision"] == "data_failed"]
+    done = [r for r in rows if r["decision"] != "data_failed"]
+    library = set(setup.effects)
+    none = [r for r in done if r["cell"] == "none"]
+    inlib = [r for r in done if r["cell"] != "none" and set(r["hidden"]) <= library]
+    outlib = [r for r in done if r["cell"] != "none" and not set(r["hidden"]) <= library]
+    right = [r for r in inlib if r["effect"] in r["hidden"]]
+    wrong = [r for r in done if r["effect"] is not None and r["effect"] not in r["hidden"]]
     closures = [r["gap_closure"] for r in right if r["gap_closure"] is not None]
+
+    def rate(part, hit):
+        return sum(map(hit, part)) / len(part) if part else None
+
     summary = {
-        "runs": len(rows),
-        "false_name_rate_none": sum(r["effect"] is not None for r in none) / len(none) if none else None,
-        "accuracy": len(right) / len(named) if named else None,
+        "cells": len(rows),
+        "data_runs_failed": len(failed),
+        "library": sorted(library),
+        "false_name_rate_none": rate(none, lambda r: r["effect"] is not None),
+        "alarm_rate_none": rate(none, lambda r: r["decision"] != "none"),
+        "accuracy_in_library": rate(inlib, lambda r: r["effect"] in r["hidden"]),
+        "wrong_name_rate_outside_library": rate(outlib, lambda r: r["effect"] is not None),
         "wrong_names": len(wrong),
         "median_gap_closure_named": statistics.median(closures) if closures else None,
+        "confusion": {
+            c: {d: sum(1 for r in done if r["cell"] == c and (r["effect"] or r["decision"]) == d)
+                for d in sorted({(r["effect"] or r["decision"]) for r in done if r["cell"] == c})}
+            for c in dict.fromkeys(r["cell"] for r in done)
+        },  # fmt: skip
     }
     print("\n| cell | noise | seed | decision | effect | strength | closure |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
@@ -92,7 +119,7 @@ def main(argv=None) -> int:
         print(f"| {r['cell']} | {r['noise']:g} | {r['seed']} | {r['decision']} | {r['effect'] or ''} | "
               f"{st} | {r['gap_closure']} |")  # fmt: skip
     print(json.dumps(summary, indent=1))
-    out = ROOT / "benchmarks/out/discrepancy_tier_b.json"
+    out = ROOT / args.out
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"rows": rows, "summary": summary}, indent=1))
     return 0

@@ -32,10 +32,13 @@ model:
   probe_at: centre
 analysis:
   # S1 starts at 3 % of the peak pressure (below it the DEM bed is not loaded throughout); the
-  # loading and unloading grids stop below the peak (a run overshoots its target by a few %)
+  # loading, unloading and transmission-ratio grids stop below the peak (a run overshoots its
+  # target by a few %, by a different amount in each run: a probe run's ratio stopped 1 % below
+  # the top of a grid that reached the measured peak)
   layout:
     loading_segments: {S1: [0.03, 0.1], S2: [0.1, 0.4], S3: [0.4, 0.95]}
     unloading_range: [0.05, 0.9]
+    ratio_range: [0.1, 0.95]
     # a branch tablet is saved at the first record past its pressure: up to ~12 % above it
     level_tolerance: 0.25
   bootstrap: {B: 200}
