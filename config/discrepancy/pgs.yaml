@@ -34,6 +34,9 @@ analysis:
   layout:
     loading_segments: {S1: [0.03, 0.1], S2: [0.1, 0.4], S3: [0.4, 0.95]}
     unloading_range: [0.05, 0.9]
+    # ratio_range stays at the default [0.1, 1.0]: with [0.1, 0.95] (as micro.yaml) the default
+    # pipeline's wall-friction case came out 'unexplained' instead of 'named' (2026-12-19), so
+    # the top of the transmission-ratio curve carries much of the wall-friction signal
     # a branch tablet is saved at the first record past its pressure: up to ~12 % above it
     level_tolerance: 0.25
   bootstrap: {B: 200}
