@@ -30,14 +30,21 @@ def _run(hardness, **kw):
     return base
 
 
-def _table(particles, clusters, mixture_kw=None):
+def _metrics(particles, clusters, mixture_kw=None, seeds=None):
+    """Per-run metrics for seeds 1-3; ``seeds`` maps a case to the seeds it keeps (default all)."""
     m = {}
+    keep = seeds or {}
     for seed in (1, 2, 3):
         m[("mixture", "mixture", seed)] = _run(1.0, **(mixture_kw or {}), stage_b1=0.2 + 0.01 * seed)
-        for case, h in particles.items():
-            m[("particles", case, seed)] = _run(h + 0.01 * seed)
-        for case, h in clusters.items():
-            m[("clusters", case, seed)] = _run(h + 0.01 * seed)
+        for study, cases in (("particles", particles), ("clusters", clusters)):
+            for case, h in cases.items():
+                if seed in keep.get(case, (1, 2, 3)):
+                    m[(study, case, seed)] = _run(h + 0.01 * seed)
+    return m
+
+
+def _table(particles, clusters, mixture_kw=None):
+    m = _metrics(particles, clusters, mixture_kw)
     return {(r["finding"], r["statistic"][:12]): r for r in findings_table(m, _settings())}
 
 
@@ -63,17 +70,10 @@ def test_verdicts_disagree_where_the_data_do():
 def test_a_shape_with_one_run_makes_f6_inconclusive_and_says_why():
     """Equal hardness for all shapes but only one usable cylinder run: the all-pairs TOST cannot
     be done (p NaN), so F6 is inconclusive, not 'yes', and the detail names the shape."""
-    rows = _table({"quad": 4, "triple": 3, "dual": 2, "spheroid": 1},
-                  {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1})  # fmt: skip
-    m = {}
-    for seed in (1, 2, 3):
-        for case in ("sphere", "cylinder", "cube", "rhombohedron"):
-            if case == "cylinder" and seed > 1:
-                continue
-            m[("clusters", case, seed)] = _run(1.0 + 0.01 * seed)
-        m[("mixture", "mixture", seed)] = _run(1.0)
-        for case, h in {"quad": 4, "triple": 3, "dual": 2, "spheroid": 1}.items():
-            m[("particles", case, seed)] = _run(h + 0.01 * seed)
+    particles = {"quad": 4, "triple": 3, "dual": 2, "spheroid": 1}
+    clusters = {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1}
+    rows = _table(particles, clusters)
+    m = _metrics(particles, clusters, seeds={"cylinder": (1,)})
     f6 = [r for r in findings_table(m, _settings()) if r["finding"] == "F6"][0]
     assert math.isnan(f6["value"]) and f6["agrees"] == "inconclusive"
     assert "too few runs (< 2) for cylinder" in f6["detail"]

@@ -110,6 +110,11 @@ halt() {
     rm -f "$f"
 }
 
+halt_all() { # every recorded daemon, in the reverse of the start order
+    local i
+    for ((i = ${#DAEMONS[@]} - 1; i >= 0; i--)); do halt "${DAEMONS[i]}"; done
+}
+
 link_conf() {
     [[ -e $SYS_CONF && ! -L $SYS_CONF ]] && die "$SYS_CONF is a real file; not replacing it"
     mkdir -p "$(dirname "$SYS_CONF")"
@@ -212,8 +217,7 @@ do_start() {
         # earlier run. A killed session leaves "running" jobs whose steps are gone (they keep the
         # node busy), and job ids restart at 1, so old records in the database would answer
         # sacct for the new jobs.
-        local i
-        for ((i = ${#DAEMONS[@]} - 1; i >= 0; i--)); do halt "${DAEMONS[i]}"; done
+        halt_all
         rm -rf "$BASE/state" "$BASE/mysql"
         do_config
     fi
@@ -296,8 +300,7 @@ do_stop() {
         queue_empty() { [[ -z $(squeue -h -t R,PD,CG 2>/dev/null) ]]; }
         (wait_for 30 "jobs to end" queue_empty) || log "jobs still in the queue; stopping anyway"
     fi
-    local i
-    for ((i = ${#DAEMONS[@]} - 1; i >= 0; i--)); do halt "${DAEMONS[i]}"; done
+    halt_all
     if [[ -L $SYS_CONF && $(readlink "$SYS_CONF") == "$BASE/etc/slurm.conf" ]]; then rm -f "$SYS_CONF"; fi
     log "stopped"
 }
