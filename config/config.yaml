@@ -1,20 +1,22 @@
-# Default calibration: PGS and MCC, three EEPA parameters each, 12 fitted + 4 held-out DEM runs
-# per material at the calibration scale: the reference templates (data/reference/templates/)
-# with 14 bonded granules of 25 um primaries (700 primaries) in a 0.85 mm die and three tablets
-# a run (branches at 0.025 and 0.075 MPa, the main tablet at the template's 0.125 MPa; the
-# measured data have five levels in that range), the template's time step and the seed
-# seeds.dem. About 40 s (PGS) and 55 s (MCC) per run on one core; the whole workflow takes about
-# 15 minutes on two cores (README.md, "Calibration workflow").
+# Default calibration: PGS, three EEPA parameters, 12 fitted + 4 held-out DEM runs at the
+# calibration scale: the reference template (data/reference/templates/pgs.yaml) with 14 bonded
+# granules of 25 um primaries (700 primaries) in a 0.85 mm die and three tablets a run (branches
+# at 0.025 and 0.075 MPa, the main tablet at the template's 0.125 MPa; the measured data have
+# five levels in that range), the template's time step and the seed seeds.dem. About 40-55 s a
+# run on one core. The whole default pipeline (this calibration, the discrepancy case and the
+# studies) is sized for issue #5's 20 minutes on two cores (README.md, "Calibration workflow").
+# MCC and the PGS/MCC blend are calibrated in config/paper.yaml (MCC runs at this scale cost
+# ~55 s each, and its 17 runs would take the default past 20 minutes; the studies' MCC and pair
+# values are then the blend template's, as in config/tiny.yaml).
 # Keys and defaults: workflow/schemas/config.schema.yaml.
 #
 # The parameters are the ones the two measured curves respond to: the shear modulus (log;
 # compressibility), the EEPA pull-off force (tabletability: the adhesion holds the tablet) and
-# the plasticity ratio (both). The bounds contain the reference data's values (the templates:
-# PGS 1e7 Pa, -2.3e-5 N, 0.8; MCC 1.04e7 Pa, -9.675e-5 N, 0.9) and keep clear of the corner
-# where soft particles with strong adhesion overlap by more than half their radius and the run
-# stops (such a run is kept, marked not usable, and left out of the fits). The blend is in
-# config/paper.yaml: its smaller time step (2e-7 s) would double this run time.
-title: "TabletDEM calibration: PGS and MCC, default config"
+# the plasticity ratio (both). The bounds contain the reference data's values (the template:
+# PGS 1e7 Pa, -2.3e-5 N, 0.8) and keep clear of the corner where soft particles with strong
+# adhesion overlap by more than half their radius and the run stops (such a run is kept, marked
+# not usable, and left out of the fits).
+title: "TabletDEM calibration: PGS, default config"
 measured_data: data/reference
 pressure_grid: [30000, 45000, 60000, 75000, 90000, 105000, 120000]
 seeds: {design: 1, dem: 11, surrogate: 2, optimiser: 3}
@@ -41,7 +43,7 @@ materials:
   pgs:
     template: data/reference/templates/pgs.yaml
     measured: pgs
-    overrides: &calibration_scale
+    overrides:
       particles.outer_size: 1.2e-4
       particles.primary_radius: 2.5e-5
       particles.random.count: 14
@@ -52,6 +54,8 @@ materials:
       press.compaction.branch_pressures: [0.025 MPa, 0.075 MPa]
       press.rest.time: 2.0e-4
       press.hardness.plate_speed: 0.05
+      # the calibration reads loads, geometry and tablets: force chains on every 5th record only
+      press.force_chain_interval: 1.0e-3
     parameters:
       - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
          target: species.pgs.shear_modulus, description: particle shear modulus}
@@ -59,19 +63,8 @@ materials:
          target: species.pgs.interaction.pull_off_force, description: EEPA pull-off force}
       - {name: plasticity_ratio, low: 0.6, high: 0.88, units: "1", scale: linear,
          target: species.pgs.interaction.plasticity_ratio, description: EEPA plasticity ratio}
-  mcc:
-    template: data/reference/templates/mcc.yaml
-    measured: mcc
-    overrides: *calibration_scale
-    parameters:
-      - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
-         target: species.mcc.shear_modulus, description: particle shear modulus}
-      - {name: pull_off_force, low: -1.3e-4, high: -4.0e-5, units: N, scale: linear,
-         target: species.mcc.interaction.pull_off_force, description: EEPA pull-off force}
-      - {name: plasticity_ratio, low: 0.75, high: 0.92, units: "1", scale: linear,
-         target: species.mcc.interaction.plasticity_ratio, description: EEPA plasticity ratio}
 # The source study's three studies and six findings (issue #7; workflow/rules/studies.smk) at the
-# chosen parameters of pgs and mcc (the PGS-MCC pair and the bonds, not calibrated here, keep the
+# chosen parameters of pgs (MCC, the PGS-MCC pair and the bonds, not calibrated here, keep the
 # blend template's values): 1 mixture + 4 primary shapes + 4 cluster shapes, 2 seeds each = 18
 # press runs of 150-550 primaries (granules of 25 um primaries in a 0.6 mm die, one tablet at
 # the template's 0.125 MPa, no ejection/rest, the hardness test straight from the die). This

@@ -29,6 +29,9 @@ rest.time                  time >= 0 after ejection                             
 hardness                   false (skip) or ``{plate_speed, max_travel,          0.0085 m/s,
                            break_drop: (0, 1)}``                                D/2, 0.25
 record_interval            time between records, >= time_step                   200 steps
+force_chain_interval       time between the records that carry the force chains every record
+                           (the costliest record field; NaN on the others),
+                           >= 0 (0: none), rounded to whole records
 check_every                steps between checks of a stage's goal, int >= 1     20
 snapshots                  list of filled | peak | ejected | broken             all four
 =========================  ===================================================  ===========
@@ -48,26 +51,32 @@ from .press.tooling import STEEL, Tooling
 from .units import ConfigError
 
 PRESS_KEYS = ("mass_scaling", "tooling", "fill", "compaction", "unloading", "ejection", "rest", "hardness",
-              "record_interval", "check_every", "snapshots")  # fmt: skip
+              "record_interval", "force_chain_interval", "check_every", "snapshots")  # fmt: skip
 TOOLING_KEYS = ("diameter", "die_height", "cup_radius", "material", "interactions", "die_interactions")
 _POS = (0.0, INF, False, False)
 
 
 @dataclass
 class PressSpec:
-    """A press block: ``tooling``, ``settings`` (record interval still as a time [s] until the
-    time step is known), ``mass_scaling`` [1]."""
+    """A press block: ``tooling``, ``settings`` (record and force-chain intervals still as times
+    [s] until the time step is known), ``mass_scaling`` [1]."""
 
     tooling: Tooling
     settings: ProtocolSettings
     mass_scaling: float
     record_interval: float | None
+    chain_interval: float | None = None
 
     def settings_for(self, dt: float) -> ProtocolSettings:
-        """The settings with ``record_every`` [steps] for time step ``dt`` [s]."""
-        if self.record_interval is None:
-            return self.settings
-        return replace(self.settings, record_every=max(1, round(self.record_interval / dt)))
+        """The settings with ``record_every`` [steps] and ``chain_every`` [records] for time step
+        ``dt`` [s]."""
+        every = self.settings.record_every
+        if self.record_interval is not None:
+            every = max(1, round(self.record_interval / dt))
+        chains = self.settings.chain_every
+        if self.chain_interval is not None:
+            chains = 0 if self.chain_interval == 0 else max(1, round(self.chain_interval / (every * dt)))
+        return replace(self.settings, record_every=every, chain_every=chains)
 
 
 def scale_masses(mats, s: float):
@@ -154,8 +163,9 @@ def press_block(raw, mats, models) -> PressSpec:
         names.append(item)
     s.snapshots = tuple(names)
     interval = pb.quantity("record_interval", "time", None, rng=_POS, unit="s")
+    chains = pb.quantity("force_chain_interval", "time", None, rng=(0.0, INF, True, False), unit="s")
     scaling = pb.number("mass_scaling", 1.0, rng=(1.0, INF, True, False))
-    return PressSpec(tool, s, scaling, interval)
+    return PressSpec(tool, s, scaling, interval, chains)
 
 
 def check_fill(x, r, tool: Tooling, where: str = "particles") -> float:

@@ -43,8 +43,8 @@ def _all_pairs(net):
 class StudyRecorder(PressRecorder):
     """:class:`PressRecorder` rows plus ``strong_fabric_zz`` (contacts and bonds)."""
 
-    def measure(self, sim, stage: str) -> dict:
-        row = super().measure(sim, stage)
+    def measure(self, sim, stage: str, chains: bool = True) -> dict:
+        row = super().measure(sim, stage, chains)
         i, j, f, _ = _all_pairs(sim.contacts())
         row["strong_fabric_zz"] = strong_fabric_zz(sim.positions, i, j, f)
         return row
@@ -232,7 +232,7 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
     sim, cfg, vol = build_case_simulation(study, case, cfg_dict, settings, seed)
     tool = cfg.press.tooling
     s = cfg.press.settings_for(cfg.time_step)
-    rec = StudyRecorder(sim, tool, cfg.species_names, solid_volume=vol)
+    rec = StudyRecorder(sim, tool, cfg.species_names, solid_volume=vol, chain_every=s.chain_every)
     run = PressRun(sim, tool, rec, s.record_every, s.check_every)
     n_all = sim.bonds.n_bonds
     clock = [time.perf_counter()]

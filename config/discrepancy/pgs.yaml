@@ -20,6 +20,8 @@ model:
     press.rest.time: 2.0e-4
     press.hardness.plate_speed: 0.05
     press.record_interval: 1.0e-5
+    # the analysis reads loads and geometry only: no force chains (3 ms a record at 10 us)
+    press.force_chain_interval: 0
   parameters:
     - {name: shear_modulus, low: 6.0e+6, high: 2.5e+7, units: Pa, scale: log,
        target: species.pgs.shear_modulus, description: particle shear modulus}

@@ -188,12 +188,14 @@ def _micromechanics(ds, out: Path) -> Path | None:
     ax.set(ylabel="coordination number [1]")
     ax.legend(fontsize=8)
     ax = axs[1]
-    if "force_chains" in ds:
-        ax.plot(t, ds["force_chains"].values, color="C0", lw=1.2, label="force chains")
+    if "force_chains" in ds:  # only the records that carry chains (press.force_chain_interval)
+        has = np.isfinite(ds["force_chains"].values)
+        ax.plot(t[has], ds["force_chains"].values[has], color="C0", lw=1.2, label="force chains")
     ax.set_ylabel("strong force chains [1]", color="C0")
     if "fraction_in_force_chains" in ds:
         tw = ax.twinx()
-        tw.plot(t, ds["fraction_in_force_chains"].values, color="C3", lw=1.0)
+        has = np.isfinite(ds["fraction_in_force_chains"].values)
+        tw.plot(t[has], ds["fraction_in_force_chains"].values[has], color="C3", lw=1.0)
         tw.set_ylabel("fraction of particles in chains [1]", color="C3")
     ax = axs[2]
     if "intact_bonds" in ds:

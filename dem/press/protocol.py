@@ -42,7 +42,8 @@ class ProtocolSettings:
     unloading at ``unloading_speed`` (default the compaction speed); ``dwell_time`` [s] at
     peak load before it; ejection at ``ejection_speed`` [m s-1]; ``rest_time`` [s] after it;
     hardness: plate at ``plate_speed`` [m s-1] for at most ``max_plate_travel`` [m] (default
-    D / 2), break at a ``break_drop`` fraction drop.  ``record_every``/``check_every`` [steps].
+    D / 2), break at a ``break_drop`` fraction drop.  ``record_every``/``check_every`` [steps];
+    ``chain_every`` [records]: force chains on every such record (0: never; records.py).
     ``snapshots``: which of the moments ``SNAPSHOTS`` (end of filling, peak load, after the rest,
     after the break) to keep.
     """
@@ -63,6 +64,7 @@ class ProtocolSettings:
     max_plate_travel: float | None = None
     break_drop: float = 0.25
     record_every: int = 200
+    chain_every: int = 1
     check_every: int = 20
     snapshots: tuple = SNAPSHOTS
 
@@ -85,6 +87,7 @@ class ProtocolSettings:
         need(self.break_drop < 1, "break_drop must be in (0, 1)")
         need(self.dwell_time >= 0 and self.rest_time >= 0, "dwell_time and rest_time must be >= 0 s")
         need(self.record_every >= 1 and self.check_every >= 1, "record_every and check_every must be >= 1")
+        need(self.chain_every >= 0, "chain_every must be >= 0 (0: no force chains in the records)")
         bad = sorted(set(self.snapshots) - set(SNAPSHOTS))
         need(not bad, f"snapshots: {bad} not among {list(SNAPSHOTS)}")
 
@@ -114,7 +117,8 @@ def estimate_cost(sim, tool: Tooling, s: ProtocolSettings, rate: float = RATE_PA
 
 def _write_json(path: Path, data) -> None:
     tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1, default=float))
+    # no indent: only then does json use its C encoder (the rows make this file megabytes)
+    tmp.write_text(json.dumps(data, default=float))
     os.replace(tmp, path)
 
 
@@ -183,7 +187,8 @@ class Protocol:
         os.replace(tmp, path)
 
     def _press_run(self, sim) -> PressRun:
-        rec = PressRecorder(sim, self.tool, self.species_names, **self.recorder_args)
+        rec = PressRecorder(sim, self.tool, self.species_names, chain_every=self.settings.chain_every,
+                            **self.recorder_args)  # fmt: skip
         return PressRun(sim, self.tool, rec, self.settings.record_every, self.settings.check_every)
 
     def _done(self, stage: str, results: dict) -> None:

@@ -50,6 +50,10 @@ UNITS = {
     "fraction_in_force_chains": ("1", "fraction of particles in force chains"),
 }
 
+CHAIN_FIELDS = ("force_chains", "force_chain_mean_length", "force_chain_mean_extent",
+                "force_chain_orientation", "fraction_in_force_chains")  # fmt: skip
+NO_CHAINS = dict.fromkeys(CHAIN_FIELDS, math.nan)
+
 
 def bond_pair_names(species_names) -> list[tuple[int, int, str]]:
     """Unordered species pairs (a <= b) and their names ``"A-B"``."""
@@ -62,12 +66,16 @@ class PressRecorder:
 
     ``solid_volume (n,)`` [m3]: each particle's solid volume (default 4/3 pi r^3);
     ``mean_diameter`` [m] for the inertial number (default the mean particle diameter);
-    ``chains``: also record the strong force chains (``dem.press.snapshots.chain_summary``).
+    ``chain_every``: record the strong force chains (``dem.press.snapshots.chain_summary``, the
+    costliest part of a row) on every ``chain_every``-th row, from the first; NaN on the others
+    and on every row with 0.
     """
 
     def __init__(self, sim, tooling: Tooling, species_names, solid_volume=None, mean_diameter=None,
-                 chains: bool = True):  # fmt: skip
-        self.chains = chains
+                 chain_every: int = 1):  # fmt: skip
+        if int(chain_every) != chain_every or chain_every < 0:
+            raise ValueError(f"chain_every must be an integer >= 0, got {chain_every!r}")
+        self.chain_every = int(chain_every)
         self.tooling = tooling
         self.species_names = list(species_names)
         self.solid_volume = (4.0 / 3.0 * math.pi * sim.radii**3 if solid_volume is None
@@ -82,8 +90,9 @@ class PressRecorder:
         names = sim.wall_names
         return {n: names.index(n) for n in (DIE, LOWER, UPPER) if n in names}
 
-    def measure(self, sim, stage: str) -> dict:
-        """One row of the current state (see the module docstring)."""
+    def measure(self, sim, stage: str, chains: bool = True) -> dict:
+        """One row of the current state (see the module docstring); the force-chain fields are
+        NaN unless ``chains``."""
         t = self.tooling
         w = self._walls(sim)
         net = sim.contacts()
@@ -124,8 +133,7 @@ class PressRecorder:
         for a, c, name in self.pairs:
             row[f"intact_bonds_{name}"] = int((live & (si == a) & (sj == c)).sum())
         row["kinetic_energy"] = sim.kinetic_energy()
-        if self.chains:
-            row.update(chain_summary(sim, net, solid_volume=self.solid_volume))
+        row.update(chain_summary(sim, net, solid_volume=self.solid_volume) if chains else NO_CHAINS)
         v = abs(sim.wall_velocity(UPPER)[2]) if UPPER in w else 0.0
         p = max(fu, 0.0) / t.face_area
         row["inertial_number"] = (v / gap * self.mean_diameter / math.sqrt(p / self.solid_density)
@@ -133,7 +141,8 @@ class PressRecorder:
         return row
 
     def record(self, sim, stage: str) -> dict:
-        row = self.measure(sim, stage)
+        k = self.chain_every
+        row = self.measure(sim, stage, chains=k > 0 and len(self.rows) % k == 0)
         self.rows.append(row)
         return row
 

@@ -149,6 +149,7 @@ def test_rerun_resumes_from_the_last_finished_stage(tiny_run, tmp_path):
     (lambda r: r["press"]["tooling"].update(cup_radius="0.1 mm"), "press.tooling.cup_radius"),
     (lambda r: r["press"]["hardness"].update(break_drop=1.5), "press.hardness.break_drop"),
     (lambda r: r["press"].update(mass_scaling=0.5), "press.mass_scaling"),
+    (lambda r: r["press"].update(force_chain_interval="-1 ms"), "press.force_chain_interval"),
     (lambda r: r.update(duration="1 ms"), "duration"),
     (lambda r: r["press"].update(snapshots=["peak", "middle"]), "press.snapshots[1]"),
     (lambda r: r["press"]["tooling"].update(diameter="0.5 mm"), "particles"),
@@ -159,6 +160,48 @@ def test_bad_press_settings_are_named(edit, field):
     with pytest.raises(ConfigError) as err:
         config_from_dict(raw, source="tiny.yaml")
     assert "tiny.yaml" in str(err.value) and field in str(err.value)
+
+
+@pytest.mark.parametrize("interval, every", [(None, 1), ("0 s", 0), ("0.2 ms", 1), ("0.6 ms", 3),
+                                             ("0.7 ms", 4), ("0.05 ms", 1)])  # fmt: skip
+def test_force_chain_interval_is_whole_records(interval, every):
+    """record_interval 0.2 ms = 250 steps of 8e-7 s; the chain interval rounds to records."""
+    raw = copy.deepcopy(TINY)
+    if interval is not None:
+        raw["press"]["force_chain_interval"] = interval
+    cfg = config_from_dict(raw)
+    s = cfg.press.settings_for(cfg.time_step)
+    assert (s.record_every, s.chain_every) == (250, every)
+
+
+def test_records_carry_force_chains_on_every_kth_row_only():
+    """chain_every = 2: rows 0, 2, 4 hold the chains of that state (as chain_summary gives them),
+    rows 1, 3 NaN; every other field is the same as with chains on every row."""
+    from dem.press.records import CHAIN_FIELDS, PressRecorder
+    from dem.press.snapshots import chain_summary
+
+    cfg = config_from_dict(copy.deepcopy(TINY))
+    sim = build_simulation(cfg)
+    every2 = PressRecorder(sim, cfg.press.tooling, cfg.species_names, chain_every=2)
+    every1 = PressRecorder(sim, cfg.press.tooling, cfg.species_names)
+    direct = []
+    for _ in range(5):
+        sim.run(400)
+        every2.record(sim, "fill")
+        every1.record(sim, "fill")
+        direct.append(chain_summary(sim))
+    assert direct[-1]["force_chains"] > 0  # the bed has settled into contact: chains to compare
+    for k, (r2, r1, d) in enumerate(zip(every2.rows, every1.rows, direct, strict=True)):
+        for key in CHAIN_FIELDS:
+            if k % 2 == 0:
+                assert r2[key] == pytest.approx(d[key], nan_ok=True), (k, key)
+            else:
+                assert np.isnan(r2[key]), (k, key)
+        assert {q: v for q, v in r2.items() if q not in CHAIN_FIELDS} == \
+            {q: v for q, v in r1.items() if q not in CHAIN_FIELDS}  # fmt: skip
+    assert "force_chains" in every2.dataset()
+    with pytest.raises(ValueError, match="chain_every"):
+        PressRecorder(sim, cfg.press.tooling, cfg.species_names, chain_every=-1)
 
 
 def test_tablet_that_never_breaks_is_reported_and_the_rest_kept(tmp_path):
