@@ -11,6 +11,7 @@
   all points met); it is explored by adaptive random walks that only accept moves staying inside;
   each parameter's interval is the extent of that set along it, and the parameter is
   "identified" when the interval is narrower than ``width_fraction`` of its (unit-cube) range.
+  The "objectives" may be implausibilities (``floor`` 3: calibration.pipeline.optimise_stage).
 """
 
 from __future__ import annotations
@@ -199,6 +200,7 @@ def identifiability(
     n_steps: int = 200,
     step: float = 0.05,
     seed: int = 0,
+    floor: float = 0.0,
 ) -> Identifiability:
     """Intervals of the parameters over the near-optimal set (rule in the module docstring).
 
@@ -215,6 +217,9 @@ def identifiability(
         used, which can only under-state the intervals.
     rel_tol, abs_tol, width_fraction : float
         The near-optimal cut and the identification width (fraction of the bounds).
+    floor : float
+        The cut is at least this: ``max(floor, (1 + rel_tol) best + abs_tol)`` (e.g. 3 for an
+        implausibility, whose set is then the points within 3 standard deviations).
     """
     if isinstance(samples, ParetoFront):
         U = np.concatenate([samples.U, samples.evaluated_U])
@@ -229,7 +234,7 @@ def identifiability(
     g = F.max(axis=1)
     best_index = int(np.argmin(g))
     best = float(g[best_index])
-    threshold = (1.0 + rel_tol) * best + abs_tol
+    threshold = max(float(floor), (1.0 + rel_tol) * best + abs_tol)
     inside = U[g <= threshold]
     if objectives is not None:
         inside = _explore(objectives, inside, threshold, n_chains, n_steps, step, seed)

@@ -25,7 +25,9 @@ from .settings import RESPONSES, config_sha256, material_seed, parameter_space
 __all__ = ["TITLE", "check_cf", "collect_dataset", "material_dataset"]
 
 TITLE = "TabletDEM calibration: design, DEM runs, surrogates, Pareto front, verification"
-INDEX_DIMS = ("pareto", "tablet", "envelope_sample") + tuple(f"{v}_component" for v, *_ in RESPONSES.values())
+INDEX_DIMS = ("pareto", "tablet", "envelope_sample", "anchor") + tuple(
+    f"{v}_component" for v, *_ in RESPONSES.values()
+)
 
 
 def material_dataset(name: str, space, design, responses, surrogate, optimised, verification) -> xr.Dataset:

@@ -156,6 +156,29 @@ def _fmt(v) -> str:
     return f"{float(v):.4g}"
 
 
+def plausibility_lines(m: xr.Dataset) -> list[str]:
+    """The literature check of one material (calibration.plausibility) as Markdown lines."""
+    if "plaus_quantity" not in m:
+        return []
+    keep = [k for k, q in enumerate(m["plaus_quantity"].values) if isinstance(q, str) and q]
+    if not keep:
+        return ["", "Plausibility: no literature anchor for this material."]
+    factor = float(m["plaus_modulus_factor"])
+    out = ["", f"Plausibility against REAL literature figures (the verification run; pressures compared "
+           f"x {factor:.4g}, the published over the calibrated shear modulus):", "",
+           "| quantity | grade | literature | model | model, rescaled | units | verdict | model figure |",
+           "| --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    for k in keep:
+        v = {n: m[f"plaus_{n}"].values[k] for n in ("quantity", "grade", "literature_low", "literature_high",
+                                                    "model", "model_rescaled", "units", "verdict", "note")}
+        lit = _fmt(v["literature_low"]) if v["literature_low"] == v["literature_high"] else \
+            f"{_fmt(v['literature_low'])} .. {_fmt(v['literature_high'])}"  # fmt: skip
+        cells = [v["quantity"], v["grade"], lit, _fmt(v["model"]), _fmt(v["model_rescaled"]), v["units"],
+                 v["verdict"], v["note"]]  # fmt: skip
+        out.append("| " + " | ".join(str(c) for c in cells) + " |")
+    return out
+
+
 def summary_text(ds: xr.Dataset) -> str:
     """A short Markdown summary of the calibration."""
     out = [
@@ -182,7 +205,7 @@ def summary_text(ds: xr.Dataset) -> str:
             + (f"; not usable: {', '.join(failed)}" if failed else "")
             + ".",
             "",
-            "| parameter | chosen | units | bounds | near-optimal interval | identified | reference "
+            "| parameter | chosen | units | bounds | interval (rule below) | identified | reference "
             "(synthetic data) | recovered |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
@@ -193,11 +216,20 @@ def summary_text(ds: xr.Dataset) -> str:
             near = m[f"near_optimal_{p}"].values if f"near_optimal_{p}" in m else [np.nan, np.nan]
             ref = float(m["reference_value"].sel(parameter=p)) if "reference_value" in m else np.nan
             rec = "n/a" if not np.isfinite(ref) else ("yes" if near[0] <= ref <= near[1] else "no")
+            if ident == "no" and rec != "n/a":  # the interval is (nearly) the bounds: no claim
+                chosen = float(m[f"chosen_{p}"])
+                rec = f"not identified (chosen / reference {chosen / ref:.3g})" if ref else "not identified"
             out.append(
                 f"| {p} | {_fmt(m[f'chosen_{p}'])} | {m[f'chosen_{p}'].attrs.get('units', '')} | "
                 f"{_fmt(b[0])} .. {_fmt(b[1])} | {_fmt(near[0])} .. {_fmt(near[1])} | {ident} | "
                 f"{_fmt(ref) if np.isfinite(ref) else 'n/a'} | {rec} |"
             )
+        if "near_optimal_threshold" in m:
+            cut = m["near_optimal_threshold"]
+            best = _fmt(m["near_optimal_best"]) if "near_optimal_best" in m else "n/a"
+            rule = m["identified"].attrs.get("long_name", "")
+            out += ["", f"Intervals: the set of points whose {cut.attrs.get('long_name', 'cut')} is "
+                    f"{_fmt(cut)} (best point {best}); identified: {rule}."]  # fmt: skip
         out += [
             "",
             "| response | LOO R2 | held-out R2 | quality | misfit (surrogate) | misfit (verification "
@@ -217,6 +249,7 @@ def summary_text(ds: xr.Dataset) -> str:
                 f"**Warning**: the {' and '.join(poor)} surrogate is poor (R2 below the threshold); "
                 "the calibration rests on it: more design points or larger DEM runs are needed.",
             ]
+        out += plausibility_lines(m)
         if str(m["verification_status"].values) != "ok":
             out += [
                 "",

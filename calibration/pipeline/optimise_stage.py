@@ -2,7 +2,19 @@
 predicted tabletability and of the predicted compressibility to the measured curves
 (:func:`calibration.objectives.curve_misfit`), the Pareto front kept whole, and one compromise
 chosen by a stated rule: the knee point of the front (:func:`calibration.optimise.knee_point`).
-The near-optimal parameter intervals (identifiability) are computed around the front."""
+The parameter intervals (identifiability) are computed around the front, by default as the
+non-implausible set of history matching (Craig et al. 1997; Vernon et al. 2010): every point
+whose implausibility
+
+    I(U) = max over both curves and the grid of |z - m(U)| / sqrt(s_z^2 + s_m(U)^2)
+
+is at most ``cutoff`` (3, Pukelsheim's three-sigma rule; raised to 1.1 x the best point's I when
+no point reaches it, i.e. when the model cannot match the data), with z the measured mean, s_z
+its standard error (the replicate std / sqrt(replicates)) and m, s_m the surrogate's prediction
+and its std (DEM run scatter included: the measured tablets are one packing too).  The
+surrogate's own uncertainty thus widens the intervals: a poor surrogate cannot make a parameter
+look identified.  ``rule: misfit`` keeps the older cut on the objectives (within ``rel_tol`` of
+the best), which ignores that uncertainty."""
 
 from __future__ import annotations
 
@@ -15,7 +27,7 @@ from calibration.parameters import ParameterSpace
 
 from .settings import RESPONSES
 
-__all__ = ["COMPROMISE_RULE", "calibrate", "make_objectives", "measured_curves"]
+__all__ = ["COMPROMISE_RULE", "calibrate", "make_implausibility", "make_objectives", "measured_curves"]
 
 COMPROMISE_RULE = (
     "knee point of the Pareto front (calibration.optimise.knee_point: on the front "
@@ -64,8 +76,10 @@ def calibrate(
     use_std: bool = True,
     identifiability_settings: dict | None = None,
     grid=None,
+    replicates: int = 1,
 ) -> xr.Dataset:
-    """Run NSGA-II and return the front, the knee, the prediction there and the intervals."""
+    """Run NSGA-II and return the front, the knee, the prediction there and the intervals
+    (``replicates``: of the measured curves, for the implausibility)."""
     objectives = make_objectives(models, curves, relative, use_std)
     front = nsga2(objectives, space.dim, pop_size=pop_size, generations=generations, seed=seed)
     knee = int(knee_point(front.F))
@@ -122,7 +136,8 @@ def calibrate(
             s,
             {"units": units, "long_name": f"measured {long} (std)"},
         )
-    data.update(_identifiability(front, space, objectives, identifiability_settings or {}, seed))
+    data.update(_identifiability(front, space, objectives, identifiability_settings or {}, seed,
+                                 implausibility=make_implausibility(models, curves, replicates)))  # fmt: skip
     coords = {"parameter": names, "bound": ["low", "high"]}
     if grid is not None:
         coords["pressure"] = (
@@ -143,11 +158,54 @@ def calibrate(
     )
 
 
-def _identifiability(front, space, objectives, settings: dict, seed: int) -> dict:
-    """Per-parameter interval of the near-optimal set (calibration.optimise.identifiability)."""
+def make_implausibility(models: dict, curves: dict, replicates: int = 1):
+    """``U (k, d) -> I (k, 2)``: per response the largest implausibility over the grid points
+    where the measured mean and std are known (module docstring; ``replicates`` [1] turns the
+    measured std into the standard error of the mean)."""
+    if int(replicates) < 1:
+        raise ValueError(f"replicates must be >= 1, got {replicates!r}")
+    parts = []
+    for response, (var, *_) in RESPONSES.items():
+        z, s = (np.asarray(a, float) for a in curves[var])
+        s = s / np.sqrt(int(replicates))
+        ok = np.isfinite(z) & np.isfinite(s)
+        parts.append((models[response], ok, z[ok], s[ok]))
+
+    def implausibility(U):
+        U = np.atleast_2d(np.asarray(U, float))
+        out = np.empty((U.shape[0], len(parts)))
+        for j, (model, ok, z, s) in enumerate(parts):
+            mean, std = model.predict(U, return_std=True, include_noise=True)
+            mean, std = np.asarray(mean, float)[:, ok], np.asarray(std, float)[:, ok]
+            out[:, j] = (np.abs(z - mean) / np.sqrt(s**2 + std**2)).max(axis=1) if ok.any() else np.inf
+        return out
+
+    return implausibility
+
+
+IDENTIFIABILITY_RULES = ("implausibility", "misfit")
+
+
+def _identifiability(front, space, objectives, settings: dict, seed: int, implausibility=None) -> dict:
+    """Per-parameter interval of the non-implausible (or near-optimal) set (module docstring;
+    calibration.optimise.identifiability)."""
     from calibration.optimise import identifiability
 
-    rep = identifiability(front, space, objectives=objectives, seed=seed, **settings)
+    settings = dict(settings)
+    rule = settings.pop("rule", "implausibility")
+    cutoff = float(settings.pop("cutoff", 3.0))
+    if rule not in IDENTIFIABILITY_RULES:
+        raise ValueError(f"optimiser.identifiability.rule must be one of {IDENTIFIABILITY_RULES}, "
+                         f"got {rule!r}")  # fmt: skip
+    if rule == "implausibility" and implausibility is not None:
+        U = np.concatenate([front.U, front.evaluated_U])
+        rep = identifiability((U, implausibility(U)), space, objectives=implausibility, seed=seed,
+                              floor=cutoff, **settings)  # fmt: skip
+        cut = (f"largest implausibility max |z - m| / sqrt(s_z^2 + s_m^2) of the set (at least {cutoff:g}; "
+               "1.1 x the best point's where none reaches it)")  # fmt: skip
+    else:
+        rep = identifiability(front, space, objectives=objectives, seed=seed, **settings)
+        cut = "cut on the largest objective that defines the near-optimal set"
     unit = space.to_unit(np.vstack([rep.low, rep.high]))
     out = {
         "near_optimal_unit": (
@@ -168,7 +226,12 @@ def _identifiability(front, space, objectives, settings: dict, seed: int) -> dic
         "near_optimal_threshold": (
             (),
             float(rep.threshold),
-            {"units": "1", "long_name": "cut on the largest objective that defines the near-optimal set"},
+            {"units": "1", "long_name": cut},
+        ),
+        "near_optimal_best": (
+            (),
+            float(rep.best),
+            {"units": "1", "long_name": f"the best point's {rule if 'implaus' in cut else 'objective'}"},
         ),
     }
     for k, p in enumerate(space):

@@ -3,6 +3,8 @@ prediction there and with the measurements (the same misfits as the objectives).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import xarray as xr
 
@@ -12,7 +14,7 @@ from calibration.responses import responses_from_run
 
 from .settings import RESPONSES
 
-__all__ = ["chosen_values", "compare_verification"]
+__all__ = ["chosen_values", "compare_verification", "plausibility"]
 
 
 def chosen_values(optimised: xr.Dataset, space: ParameterSpace) -> dict:
@@ -81,3 +83,22 @@ def compare_verification(run, optimised: xr.Dataset, use_std: bool = True) -> xr
         coords={"pressure": optimised["pressure"]},
         attrs={"material": optimised.attrs.get("material", "")},
     )
+
+
+def plausibility(run, material: str, metadata, literature=None) -> xr.Dataset:
+    """The verification ``run`` file against the literature anchors of ``material``
+    (:mod:`calibration.plausibility`; ``literature``: ``literature.yaml`` or None, then no
+    anchors), pressures rescaled by the published shear modulus of the measured data's
+    ``metadata`` file over the run's."""
+    import yaml
+
+    from calibration.measured import load_literature
+    from calibration.plausibility import modulus_factor, plausibility_dataset
+
+    anchors = load_literature(literature) if literature else []
+    meta = yaml.safe_load(Path(metadata).read_text())
+    with xr.open_dataset(run) as ds:
+        ds = ds.load()
+    if "stage" not in ds:  # a run that stopped before recording (workflow_status failed)
+        anchors = []
+    return plausibility_dataset(ds, anchors, material, modulus_factor=modulus_factor(meta, ds, material))

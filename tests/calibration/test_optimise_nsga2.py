@@ -109,3 +109,62 @@ def test_a_ridge_leaves_both_parameters_unidentified():
 def test_identifiability_rejects_mismatched_samples():
     with pytest.raises(ValueError, match="do not match"):
         identifiability((np.zeros((4, 3)), np.zeros((4, 2))), SPACE)
+
+
+class _LineSurrogate:
+    """A stand-in curve surrogate: prediction ``a U[:, k]`` on every grid point, std ``sigma``."""
+
+    def __init__(self, k: int, a: float, sigma: float, n_grid: int = 5):
+        self.k, self.a, self.sigma, self.n = k, a, sigma, n_grid
+
+    def predict(self, U, return_std=False, include_noise=False):
+        mean = self.a * np.repeat(np.atleast_2d(U)[:, [self.k]], self.n, axis=1)
+        return (mean, np.full_like(mean, self.sigma)) if return_std else mean
+
+
+def _implausible_intervals(sigma: float, s: float = 0.02, rule: str = "implausibility", replicates: int = 1):
+    """Tabletability follows u0, compressibility u1, u2 inert; data z = 0.5 on both curves with
+    std s: the non-implausible set is |0.5 - u| <= 3 sqrt(s^2 + sigma^2) in u0 and u1."""
+    from calibration.pipeline.optimise_stage import _identifiability, make_implausibility, make_objectives
+
+    space = ParameterSpace([Parameter(f"p{k}", 0.0, 1.0, "1", "linear", f"x.p{k}") for k in range(3)])
+    models = {"tabletability": _LineSurrogate(0, 1.0, sigma),
+              "compressibility": _LineSurrogate(1, 1.0, sigma)}  # fmt: skip
+    curves = {v: (np.full(5, 0.5), np.full(5, s)) for v in ("tensile_strength", "volume_reduction")}
+    objectives = make_objectives(models, curves)
+    U = np.array([[0.5, 0.5, 0.5], [0.49, 0.51, 0.2], [0.52, 0.5, 0.9]])
+    front = ParetoFront(U=U, F=objectives(U), evaluated_U=U, evaluated_F=objectives(U))
+    out = _identifiability(front, space, objectives, {"rule": rule, "n_chains": 40, "n_steps": 150}, seed=1,
+                           implausibility=make_implausibility(models, curves, replicates))  # fmt: skip
+    return out["near_optimal_unit"][1], out["identified"][1], out["near_optimal_threshold"][1]
+
+
+@pytest.mark.parametrize("sigma", [0.0, 0.05])
+def test_non_implausible_intervals_widen_with_the_surrogate_uncertainty(sigma):
+    """sigma 0: half-width 3 x 0.02 = 0.06 (identified, width 0.12 < 0.3); sigma 0.05: half-width
+    3 sqrt(0.02^2 + 0.05^2) = 0.162 (width 0.323 > 0.3: not identified); u2 free either way.
+    The walks approach the edges of the set from inside: within 0.015 of them."""
+    unit, identified, cut = _implausible_intervals(sigma)
+    half = 3 * np.hypot(0.02, sigma)
+    assert cut == 3.0
+    for k in (0, 1):
+        assert unit[k, 0] == pytest.approx(0.5 - half, abs=0.015) and unit[k, 0] >= 0.5 - half - 1e-12
+        assert unit[k, 1] == pytest.approx(0.5 + half, abs=0.015) and unit[k, 1] <= 0.5 + half + 1e-12
+    assert unit[2, 0] < 0.05 and unit[2, 1] > 0.95
+    np.testing.assert_array_equal(identified, [sigma == 0.0, sigma == 0.0, False])
+
+
+def test_replicates_make_the_measured_mean_sharper():
+    """Four replicates: the standard error 0.02 / 2 = 0.01, half-width 3 x 0.01 = 0.03."""
+    unit, identified, _ = _implausible_intervals(0.0, replicates=4)
+    assert unit[0, 0] == pytest.approx(0.47, abs=0.01) and unit[0, 1] == pytest.approx(0.53, abs=0.01)
+    assert unit[0, 0] >= 0.47 - 1e-12 and unit[0, 1] <= 0.53 + 1e-12
+
+
+def test_the_misfit_rule_ignores_the_surrogate_uncertainty():
+    """The older cut (within 10 % of the best misfit) gives the same narrow intervals whatever
+    the surrogate's std: why it is no longer the default."""
+    narrow, *_ = _implausible_intervals(0.0, rule="misfit")
+    wide_sigma, *_ = _implausible_intervals(0.05, rule="misfit")
+    np.testing.assert_allclose(narrow, wide_sigma)
+    assert narrow[0, 1] - narrow[0, 0] < 0.12

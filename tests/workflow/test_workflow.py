@@ -314,9 +314,17 @@ def test_tiny_config_end_to_end_dataset(tiny_run):
         assert lo <= float(ds["chosen_shear_modulus"][0]) <= hi
         assert int(ds["usable"].sum()) >= 3
         assert set(ds["role"].values) == {"train", "test"}
+        # the literature check of the verification run: PGS has two REAL anchors (bulk and
+        # tapped density); the bulk density is simulated, the tapped density is not
+        assert ds["plaus_quantity"].dims == ("material", "anchor") and ds.sizes["anchor"] == 2
+        verdicts = dict(zip(ds["plaus_quantity"].values[0], ds["plaus_verdict"].values[0], strict=True))
+        assert verdicts["tapped_density"] == "not simulated"
+        assert verdicts["bulk_density"] in {"consistent", "low", "high"}
+        assert float(ds["plaus_modulus_factor"][0]) > 1  # the reference set runs at G / 100
     for figure in ("curves", "pareto", "surrogate_validation", "sensitivity"):
         assert (work / "results" / "report" / "pgs" / f"{figure}.png").stat().st_size > 1000
-    assert "## pgs" in (work / "results" / "report" / "summary.md").read_text()
+    summary = (work / "results" / "report" / "summary.md").read_text()
+    assert "## pgs" in summary and "Plausibility against REAL literature figures" in summary
 
 
 @pytest.mark.workflow

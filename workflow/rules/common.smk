@@ -86,6 +86,12 @@ def get_measured_files(wildcards):
     return [str(folder / f) for f in ("metadata.yaml", "tabletability.csv", "compressibility.csv")]
 
 
+def get_literature(wildcards):
+    """The measured set's literature anchors (``literature.yaml``), when it has them."""
+    path = Path(project_path(config["measured_data"])) / "literature.yaml"
+    return [str(path)] if path.is_file() else []
+
+
 def get_runs(wildcards):
     return expand("results/dem/{material}/{point}.nc", material=wildcards.material, point=POINTS)
 

@@ -20,10 +20,13 @@ rule run_verification:
 
 
 rule compare_verification:
-    """The verification run against the surrogate's prediction and the measurements."""
+    """The verification run against the surrogate's prediction and the measurements, and against
+    the real literature anchor points of its material (calibration.plausibility)."""
     input:
         run="results/verify/{material}/run.nc",
         optimised="results/optimise/{material}.nc",
+        metadata=lambda wildcards: get_measured_files(wildcards)[0],
+        literature=get_literature,
     output:
         comparison="results/verify/{material}.nc",
     log:

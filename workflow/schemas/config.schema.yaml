@@ -141,14 +141,28 @@ properties:
         default: knee
       identifiability:
         type: object
-        description: Near-optimal intervals (calibration.optimise.identifiability).
+        description: Parameter intervals and which parameters the data identify (calibration.pipeline.optimise_stage, calibration.optimise.identifiability).
         additionalProperties: false
         default: {}
         properties:
+          rule:
+            type: string
+            enum: [implausibility, misfit]
+            description: >
+              implausibility - the non-implausible set of history matching, every point whose largest
+              |measured - predicted| / sqrt(measured var + surrogate var) is at most cutoff (the
+              surrogate's uncertainty widens the intervals); misfit - max objective <= (1 + rel_tol) * best
+              (ignores that uncertainty).
+            default: implausibility
+          cutoff:
+            type: number
+            exclusiveMinimum: 0
+            description: Implausibility cut (3, the three-sigma rule; raised to (1 + rel_tol) x the best point's where no point reaches it).
+            default: 3.0
           rel_tol:
             type: number
             minimum: 0
-            description: Near-optimal set, max objective <= (1 + rel_tol) * best.
+            description: Near-optimal set (rule misfit), max objective <= (1 + rel_tol) * best; with rule implausibility, the cut where no point reaches cutoff.
             default: 0.1
           width_fraction:
             type: number

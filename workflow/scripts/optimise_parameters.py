@@ -32,6 +32,7 @@ ds = calibrate(
     use_std=o["use_measured_std"],
     identifiability_settings=ident,
     grid=grid,
+    replicates=int(measured.metadata["replicates"]),
 )
 ds.attrs["material"] = sm.wildcards.material
 write_netcdf(ds, sm.output.optimised)
