@@ -1,10 +1,11 @@
 # Paper config: the full-size study. All three materials of the reference set, four
 # parameters each, 40 fitted + 10 held-out DEM runs per material at the reference-data scale
 # (each template as it is: ~3,000 primaries of 22 um in 20 granules, a 1.2 mm die, five
-# tablets per run), a large NSGA-II. 153 press runs of about 5-10 min each on one core
-# (data/make_reference.py runs the three templates in ~15 min), some 15-25 core-hours in all:
-# run it on a cluster (workflow/profiles/slurm) or overnight on a workstation. Not run here
-# (tests/workflow dry-runs it).
+# tablets per run), a large NSGA-II. 153 press runs: the first design point of PGS took 8.2 min
+# and that of the blend 17.2 min on one core each (2026-12-19, both at once on the 2-core
+# machine; the smoke test of this config, results/dem/{pgs,blend}/train000.nc); with the studies
+# some 30-40 core-hours in all: run it on a cluster (workflow/profiles/slurm) or over a weekend
+# on a workstation. Not run in full here (tests/workflow dry-runs it).
 #   snakemake --profile workflow/profiles/slurm --configfile config/paper.yaml --replace-workflow-config
 # Keys and defaults: workflow/schemas/config.schema.yaml. The bounds contain the templates'
 # values (PGS 1e7 Pa, -2.3e-5 N, 0.8; MCC 1.04e7 Pa, -9.675e-5 N, 0.9; PGS-MCC pair -1.51e-4 N,
