@@ -221,7 +221,7 @@ def _identifiability(front, space, objectives, settings: dict, seed: int, implau
         "identified": (
             ("parameter",),
             np.asarray(rep.identified, bool),
-            {"long_name": f"near-optimal interval narrower than {rep.width_fraction:g} of the bounds"},
+            {"long_name": f"interval narrower than {rep.width_fraction:g} of the bounds"},
         ),
         "near_optimal_threshold": (
             (),
