@@ -37,6 +37,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from dem.analysis.tablet_strength import flat_tablet_volume, heckel_fit
 from dem.units import parse_quantity
 
 VALUE_TOLERANCE = 0.2
@@ -57,12 +58,17 @@ def true_density(run: xr.Dataset, species: str) -> float:
     return _coord(run, f"{species}_density") / (scaling if np.isfinite(scaling) else 1.0)
 
 
-def _compaction(run: xr.Dataset):
-    """(pressure [Pa], solid fraction [1]) of the compaction records with load."""
+def _loaded(run: xr.Dataset) -> np.ndarray:
+    """Mask of the compaction records with a positive upper-punch pressure."""
     stages = run.attrs.get("stages", "fill compaction").split()
-    c = run["stage"].values == stages.index("compaction")
+    return (run["stage"].values == stages.index("compaction")) & (run["upper_punch_pressure"].values > 0)
+
+
+def _compaction(run: xr.Dataset):
+    """(pressure [Pa], solid fraction [1]) of the loaded compaction records."""
+    c = _loaded(run)
     p, d = run["upper_punch_pressure"].values[c], run["solid_fraction"].values[c]
-    ok = (p > 0) & np.isfinite(d)
+    ok = np.isfinite(d)
     return p[ok], d[ok]
 
 
@@ -72,24 +78,29 @@ def bulk_density(run: xr.Dataset, species: str) -> float:
 
 
 def heckel_yield_pressure(run: xr.Dataset) -> float:
-    """1 / k of the Heckel line over P >= half the peak [Pa] (NaN: fewer than 3 points, k <= 0)."""
+    """1 / K of the Heckel line (dem.analysis.tablet_strength.heckel_fit) over P >= half the
+    peak [Pa] (NaN: fewer than 3 points, K <= 0)."""
     p, d = _compaction(run)
-    keep = (p >= 0.5 * p.max()) & (d < 1) if p.size else np.zeros(0, bool)
+    keep = d < 1
     if keep.sum() < 3:
         return math.nan
-    k = np.polyfit(p[keep], -np.log1p(-d[keep]), 1)[0]
-    return float(1.0 / k) if k > 0 else math.nan
+    try:
+        fit = heckel_fit(p[keep], d[keep], (0.5 * p[keep].max(), p[keep].max()))
+    except ValueError:
+        return math.nan
+    return fit.yield_pressure if np.isfinite(fit.yield_pressure) else math.nan
 
 
 def tablet_solid_fractions(run: xr.Dataset) -> np.ndarray:
     """Out-of-die solid fraction of each tablet [1] (flat faces; NaN for convex tablets)."""
-    stages = run.attrs.get("stages", "fill compaction").split()
-    c = (run["stage"].values == stages.index("compaction")) & (run["upper_punch_pressure"].values > 0)
+    c = _loaded(run)
     vs = run["solid_fraction"].values[c] * run["tablet_volume"].values[c]  # solid volume of the bed [m3]
     solid = np.nanmedian(vs) if vs.size else np.nan
     t, band, dia = (run[k].values for k in ("tablet_thickness", "tablet_band_thickness", "tablet_diameter"))
-    flat = np.isclose(band, t, rtol=1e-6)
-    return np.where(flat, solid / (0.25 * math.pi * dia**2 * t), np.nan)
+    use = np.isclose(band, t, rtol=1e-6) & np.isfinite(t) & np.isfinite(dia) & (t > 0) & (dia > 0)
+    out = np.full(t.shape, np.nan)
+    out[use] = solid / flat_tablet_volume(dia[use], t[use])
+    return out
 
 
 def _granule_sizes(run: xr.Dataset):

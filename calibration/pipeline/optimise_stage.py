@@ -203,9 +203,11 @@ def _identifiability(front, space, objectives, settings: dict, seed: int, implau
                               floor=cutoff, **settings)  # fmt: skip
         cut = (f"largest implausibility max |z - m| / sqrt(s_z^2 + s_m^2) of the set (at least {cutoff:g}; "
                "1.1 x the best point's where none reaches it)")  # fmt: skip
+        best = "the best point's implausibility"
     else:
         rep = identifiability(front, space, objectives=objectives, seed=seed, **settings)
         cut = "cut on the largest objective that defines the near-optimal set"
+        best = "the best point's largest objective"
     unit = space.to_unit(np.vstack([rep.low, rep.high]))
     out = {
         "near_optimal_unit": (
@@ -231,7 +233,7 @@ def _identifiability(front, space, objectives, settings: dict, seed: int, implau
         "near_optimal_best": (
             (),
             float(rep.best),
-            {"units": "1", "long_name": f"the best point's {rule if 'implaus' in cut else 'objective'}"},
+            {"units": "1", "long_name": best},
         ),
     }
     for k, p in enumerate(space):

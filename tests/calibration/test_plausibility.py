@@ -70,6 +70,11 @@ def test_tablet_solid_fractions_from_the_bed_solid_volume():
     convex = hand_run()
     convex["tablet_band_thickness"] = convex["tablet_thickness"] * 0.8
     assert np.isnan(tablet_solid_fractions(convex)).all()
+    lost = hand_run()  # a tablet without dimensions (its stage stopped): NaN for it alone
+    lost["tablet_thickness"].values[1] = np.nan
+    lost["tablet_band_thickness"].values[1] = np.nan
+    sf = tablet_solid_fractions(lost)
+    assert np.isnan(sf[1]) and sf[[0, 2]] == pytest.approx(SF[[0, 2]], rel=1e-9)
 
 
 def test_figures_verdicts_and_rescaling():
