@@ -22,6 +22,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -78,10 +79,16 @@ def estimate_wall_time(cfg: dict, base_dir=None) -> float:
     return float(estimate_cost(sim, run.press.tooling, run.press.settings_for(run.time_step))["wall_time"])
 
 
+# netCDF4 releases the GIL and HDF5 is not thread-safe: callers that run press runs from a
+# thread pool (calibration.pipeline.discrepancy_stage) crashed with a segmentation fault when
+# two runs ended together and both annotated their files at once (CI, 2026-12-20).
+_NETCDF_LOCK = threading.Lock()
+
+
 def _annotate(path: Path, attrs: dict) -> None:
     import netCDF4
 
-    with netCDF4.Dataset(path, "a") as nc:
+    with _NETCDF_LOCK, netCDF4.Dataset(path, "a") as nc:
         for k, v in attrs.items():
             nc.setncattr(k, v)
 

@@ -124,3 +124,30 @@ def test_wall_time_estimate_is_the_one_tabletdem_press_prints(tmp_path):
     assert not (tmp_path / "x.nc").exists()
     with pytest.raises(Exception, match="die_height|tooling"):
         estimate_wall_time(apply_overrides(cfg, {"press.tooling.die_height": -1.0}))
+
+
+def test_run_files_can_be_annotated_from_many_threads(tmp_path):
+    """The discrepancy stage runs press runs from a thread pool and each annotates its run file
+    (netCDF4, not thread-safe): without the lock in dem_stage._annotate two runs ending at once
+    crashed CI with a segmentation fault. Eight threads x 25 annotations of their own files."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import xarray as xr
+
+    from calibration.pipeline.dem_stage import _annotate
+
+    paths = []
+    for k in range(8):
+        path = tmp_path / f"run{k}.nc"
+        xr.Dataset({"x": ("record", np.arange(1000.0), {"units": "1", "long_name": "x"})}).to_netcdf(path)
+        paths.append(path)
+
+    def annotate(path):
+        for n in range(25):
+            _annotate(path, {"workflow_status": f"ok {n}", "workflow_exit_code": n})
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        list(pool.map(annotate, paths))
+    for path in paths:
+        with xr.open_dataset(path) as ds:
+            assert ds.attrs["workflow_status"] == "ok 24" and int(ds.attrs["workflow_exit_code"]) == 24
