@@ -11,11 +11,14 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
   m_k(theta, phi) = m0(theta) + phi / probe_k * (v(probe runs) - v(reference runs)), the two
   sets of runs sharing their packing seeds (common random numbers), so the difference is the
   effect's and not the packing's;
-- the model covariance (diagonal): the surrogate's latent variance plus Sigma_DEM, the
-  packing-seed variance of one run from the reference runs (the design runs share one packing,
-  so the surrogate predicts that packing's curves, not the mean over packings); the
-  fingerprints' own scatter is left out (common random numbers keep it small) and the claim is
-  checked by the confirmation runs instead.
+- the model covariance (diagonal here; correlated in the total as the measured noise is,
+  :func:`calibration.discrepancy.noise.model_part`): the surrogate's latent variance plus
+  Sigma_DEM, the packing-seed variance of one run from the reference runs (the design runs share
+  one packing, so the surrogate predicts that packing's curves, not the mean over packings);
+- the fingerprints' own scatter is not in that covariance: :meth:`DEMModel.fingerprint_noise`
+  gives it to the screening (testability, MDE), since an effect that acts during the fill
+  changes the packing and its probe runs lose the common random numbers; the claim is checked
+  by the confirmation runs.
 
 theta is in unit-cube coordinates (``theta_low`` 0, ``theta_high`` 1; log-scaled parameters
 such as the shear modulus are uniform in the log); :meth:`DEMModel.physical` converts.
@@ -98,17 +101,36 @@ class DEMModel:
         gp_cols = np.flatnonzero(np.all(np.isfinite(V), axis=0))
         sur = CurveSurrogate(noise=True, seed=self.seed).fit(self.design_unit, V[:, gp_cols])
         ref = layout.mean_vector(curveset(self.reference, self.punch_speed))
-        prints = {}
+        prints, print_noise = {}, {}
         for k, runs in self.probes.items():
             n = len(runs)
             base = layout.mean_vector(curveset(self.reference[:n], self.punch_speed))
             probe = layout.mean_vector(curveset(runs, self.punch_speed))
             d = (probe - base) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
+            print_noise[k] = self._print_noise(layout, k, runs)
         parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints,
-                 "scatter": self._seed_scatter(layout, gp_cols)}
+                 "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols)}
         self._cache[key] = parts
         return parts
+
+    def _print_noise(self, layout, k: str, runs) -> np.ndarray | None:
+        """Factor ``A (n, n_obs)`` of the covariance of effect ``k``'s fingerprint (per unit of
+        strength): the per-seed differences ``d_i = v(probe_i) - v(reference_i)``, centred and
+        scaled so ``A^T A = S_d / n / step^2`` (``S_d`` their sample covariance).  None for a
+        variance effect (its fingerprint pools every seed) or fewer than two seeds."""
+        n = len(runs)
+        if EFFECTS[k].kind != "mean" or n < 2:
+            return None
+        d = np.array([layout.vectors(curveset([p], self.punch_speed))[0]
+                      - layout.vectors(curveset([r], self.punch_speed))[0]
+                      for p, r in zip(runs, self.reference[:n], strict=True)])  # fmt: skip
+        d = np.where(np.isfinite(d), d, 0.0)
+        return (d - d.mean(axis=0)) / (np.sqrt(n * (n - 1.0)) * self.probe_steps[k])
+
+    def fingerprint_noise(self, layout) -> dict:
+        """``{effect: A or None}``, ``Cov(fingerprint) = A^T A`` (:meth:`_print_noise`)."""
+        return dict(self._parts(layout)["print_noise"])
 
     def _seed_scatter(self, layout, gp_cols) -> np.ndarray:
         """Sigma_DEM (n_obs,): the packing-seed variance of one run, from the reference runs
@@ -149,6 +171,14 @@ class DEMModel:
             if v and k in parts["prints"]:
                 m = m + float(v) * parts["prints"][k]
         return m
+
+    def scatter_rows(self, layout) -> np.ndarray | None:
+        """The layout vectors ``(n_seeds, n_obs)`` of the reference runs (one packing seed
+        each; None below two): the model's packing scatter, pooled into the noise
+        correlation (:func:`calibration.discrepancy.noise.segment_factor`)."""
+        if len(self.reference) < 2:
+            return None
+        return layout.vectors(curveset(self.reference, self.punch_speed))
 
     def model_covariance(self, theta, layout) -> np.ndarray:
         """Diagonal: the surrogate's latent variance plus the packing-seed variance

@@ -62,11 +62,18 @@ def main(argv=None) -> int:
     ap.add_argument("--none-seeds", type=int, default=20, help="seeds per noise level for none (default 20)")
     ap.add_argument("--B", type=int, default=200, help="bootstrap draws (default 200)")
     ap.add_argument("--out", default="benchmarks/out", help="output folder")
+    ap.add_argument("--adequacy-alpha", type=float, default=None,
+                    help="decision.adequacy_alpha (rule f; 0 turns it off; default the workflow's)")
+    ap.add_argument("--correlation", default=None, help="noise.correlation (default the workflow's)")
     a = ap.parse_args(argv)
     t0 = time.time()
     mde = pilot_mde()
     print("MDE at noise 1:", {k: f"{v:.3g}" for k, v in mde.items()}, flush=True)
     cfg = {"bootstrap": {"B": a.B}}
+    if a.adequacy_alpha is not None:
+        cfg["decision"] = {"adequacy_alpha": a.adequacy_alpha}
+    if a.correlation is not None:
+        cfg["noise"] = {"correlation": a.correlation}
     cells = [("none", 0.0, nz, s) for nz in NOISES for s in range(a.none_seeds)]
     cells += [
         (e, m, nz, s)

@@ -19,6 +19,7 @@ per run on one core, at the tiny scale about 45 s.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 import sys
@@ -45,8 +46,14 @@ def main(argv=None) -> int:
     ap.add_argument("--confirm", action="store_true", help="also run the confirmation DEM runs")
     ap.add_argument("--work", default="benchmarks/out/tier_b")
     ap.add_argument("--out", default="benchmarks/out/discrepancy_tier_b.json", help="summary JSON")
+    ap.add_argument("--probe-at", choices=("fit", "centre"), default=None,
+                    help="override the setup's probe_at ('centre': probes shared by every cell)")
     args = ap.parse_args(argv)
+    if args.probe_at and args.confirm:
+        ap.error("--probe-at applies to the analysis runs only; with --confirm set probe_at in --setup")
     setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
+    if args.probe_at:
+        setup = dataclasses.replace(setup, probe_at=args.probe_at)
     work = ROOT / args.work
     model = work / "model"
     rows = []
@@ -81,7 +88,7 @@ def main(argv=None) -> int:
                 rows.append({"cell": cell, "hidden": sorted(effects) or ["none"], "noise": noise,
                              "seed": seed, "decision": v["decision"], "effect": v["effect"],
                              "strength": (v.get("strength") or {}).get("value"), "gap_closure": gc,
-                             "wall_s": time.perf_counter() - t0})  # fmt: skip
+                             "wall_s": time.perf_counter() - t0, **_hidden_mde(v, effects)})  # fmt: skip
                 print(f"{name}: {v['decision']} {v['effect'] or ''} closure {gc}", flush=True)
     failed = [r for r in rows if r["decision"] == "data_failed"]
     done = [r for r in rows if r["decision"] != "data_failed"]
@@ -90,6 +97,10 @@ def main(argv=None) -> int:
     inlib = [r for r in done if r["cell"] != "none" and set(r["hidden"]) <= library]
     outlib = [r for r in done if r["cell"] != "none" and not set(r["hidden"]) <= library]
     right = [r for r in inlib if r["effect"] in r["hidden"]]
+    # "well above the minimum detectable strength" (the issue's target): hidden >= 2 x the MDE
+    # the analysis estimated for it, plain and net of the fingerprint noise
+    above = [r for r in inlib if _above(r, "mde")]
+    above_na = [r for r in inlib if _above(r, "mde_noise_aware")]
     wrong = [r for r in done if r["effect"] is not None and r["effect"] not in r["hidden"]]
     closures = [r["gap_closure"] for r in right if r["gap_closure"] is not None]
 
@@ -103,6 +114,10 @@ def main(argv=None) -> int:
         "false_name_rate_none": rate(none, lambda r: r["effect"] is not None),
         "alarm_rate_none": rate(none, lambda r: r["decision"] != "none"),
         "accuracy_in_library": rate(inlib, lambda r: r["effect"] in r["hidden"]),
+        "cells_above_2x_mde": len(above),
+        "accuracy_above_2x_mde": rate(above, lambda r: r["effect"] in r["hidden"]),
+        "cells_above_2x_noise_aware_mde": len(above_na),
+        "accuracy_above_2x_noise_aware_mde": rate(above_na, lambda r: r["effect"] in r["hidden"]),
         "wrong_name_rate_outside_library": rate(outlib, lambda r: r["effect"] is not None),
         "wrong_names": len(wrong),
         "median_gap_closure_named": statistics.median(closures) if closures else None,
@@ -112,17 +127,33 @@ def main(argv=None) -> int:
             for c in dict.fromkeys(r["cell"] for r in done)
         },  # fmt: skip
     }
-    print("\n| cell | noise | seed | decision | effect | strength | closure |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("\n| cell | noise | seed | decision | effect | strength | closure | MDE | noise-aware MDE | snr |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        st = None if r["strength"] is None else round(r["strength"], 3)
+        st, md, mn, sn = (None if r.get(k) is None else round(r[k], 3)
+                          for k in ("strength", "mde", "mde_noise_aware", "snr"))  # fmt: skip
         print(f"| {r['cell']} | {r['noise']:g} | {r['seed']} | {r['decision']} | {r['effect'] or ''} | "
-              f"{st} | {r['gap_closure']} |")  # fmt: skip
+              f"{st} | {r['gap_closure']} | {md} | {mn} | {sn} |")  # fmt: skip
     print(json.dumps(summary, indent=1))
     out = ROOT / args.out
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"rows": rows, "summary": summary}, indent=1))
     return 0
+
+
+def _hidden_mde(verdict: dict, effects: dict) -> dict:
+    """The analysis's MDE (plain and noise-aware) and fingerprint snr of the one hidden effect."""
+    if len(effects) != 1:
+        return {}
+    (name, value), = effects.items()
+    c = (verdict.get("candidates") or {}).get(name) or {}
+    return {"hidden_strength": value, "mde": c.get("mde"), "mde_noise_aware": c.get("mde_noise_aware"),
+            "snr": c.get("fingerprint_snr"), "testable": c.get("testable")}  # fmt: skip
+
+
+def _above(row: dict, key: str) -> bool:
+    m = row.get(key)
+    return m is not None and row.get("hidden_strength") is not None and row["hidden_strength"] >= 2 * m
 
 
 if __name__ == "__main__":

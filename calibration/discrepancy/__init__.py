@@ -7,7 +7,8 @@ Modules
 -------
 observations  :class:`CurveSet` (SI data), :class:`Layout` (frozen observation vector with
               segments S1-S6 + S5v, blocks, held-out blocks / condition), ``punch_curves.csv`` I/O
-noise         Sigma = Sigma_meas (replicates, smoothed variances + Ledoit-Wolf) + Sigma_model + floor
+noise         Sigma = Sigma_meas (replicates: smoothed variances, correlation by Ledoit-Wolf or a
+              segment factor model) + Sigma_model + floor
 model         the model protocol (below), :class:`Candidate`, parameter packing
 fit           whitened multi-start least squares, Jacobian, P_perp, extended / joint / profile fits
 screening     fingerprints G_k, F_k = P_perp G_k, identifiability, scores, confusability, MDE
@@ -30,6 +31,10 @@ Model protocol
         # layout.mean_vector(simulated CurveSet); names absent from phi are off
     model_covariance(theta: np.ndarray (p,), layout: Layout) -> np.ndarray (n_obs, n_obs) | None
         # covariance of the *mean* prediction (DEM seed scatter + surrogate variance), or None
+    scatter_rows(layout: Layout) -> np.ndarray (n_seeds, n_obs) | None   # optional
+        # layout vectors of the model's own packing-seed runs: pooled into the noise correlation
+    fingerprint_noise(layout: Layout) -> {name: np.ndarray (r, n_obs) | None}   # optional
+        # factor A of the covariance A^T A of each candidate's fingerprint estimate (per unit phi)
 
 ``Candidate(name, units, upper, probe, requires=(), kind="mean"|"variance", description,
 experiment)``: ``requires`` are layout features needed to separate it (segment names such as

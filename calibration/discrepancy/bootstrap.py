@@ -4,8 +4,10 @@ Each draw simulates *replicate rows* around the base fit, ``row*_r = m0(theta0) 
 (``C C^T = n_rep Sigma_meas``; ``strength_log_sd`` entries one common draw of their analytic
 variance), adds the model term ``L_model eps`` to the mean, so ``y* = m0 + L eps*`` as in §4.4,
 and then *re-estimates* Sigma from the simulated rows with the same estimator as for the data
-(so the null includes the error of a covariance estimated from a few replicates).  theta (and
-effects already added) are refitted on each y* by ``refit_steps`` frozen-Jacobian Gauss-Newton
+(pooled with the same model packing-seed rows for the segment-factor correlation), so the null
+includes the error of a covariance estimated from a few replicates.  The model term is drawn
+with the correlation the data's Sigma gives it (:func:`~calibration.discrepancy.noise.model_part`).
+theta (and effects already added) are refitted on each y* by ``refit_steps`` frozen-Jacobian Gauss-Newton
 steps from theta0 within the bounds.  Statistics per draw: chi2_0, per-segment standardised
 chi2 ``(chi2_s - n_s) / sqrt(2 n_s)`` and their max, the one-sided scores t_k of the
 candidates, their max over testable candidates, and ``max_k LR*_k`` with the one-step
@@ -21,7 +23,7 @@ import numpy as np
 from scipy.linalg import cholesky
 
 from calibration.discrepancy.fit import FitResult, Problem, model_jacobian, projector_basis
-from calibration.discrepancy.noise import Whitener, measurement_covariance, total_covariance
+from calibration.discrepancy.noise import Whitener, measurement_covariance, model_part, total_covariance
 
 BOOTSTRAP_DEFAULTS = {"B": 200, "refit_steps": 3}
 
@@ -57,6 +59,12 @@ def _row_factor(sigma_meas: np.ndarray, est: np.ndarray, n_rep: int) -> np.ndarr
     return cholesky(sub, lower=True)
 
 
+def _regular(s: np.ndarray) -> np.ndarray:
+    """``s`` with its diagonal raised by 1e-10 of itself (and a tiny absolute term) so a
+    Cholesky factor exists for a covariance with zero entries."""
+    return s + np.eye(len(s)) * 1e-300 + np.diag(np.diag(s)) * 1e-10
+
+
 def bootstrap_null(
     problem: Problem,
     base: FitResult,
@@ -68,8 +76,10 @@ def bootstrap_null(
     rng: np.random.Generator,
     B: int = 200,
     refit_steps: int = 3,
+    pool: list | None = None,
 ) -> Null:
-    """The null distribution of every statistic under the base model at its fit."""
+    """The null distribution of every statistic under the base model at its fit (``pool``: the
+    model's packing-seed row sets, as given to :func:`measurement_covariance`)."""
     lay, pk, train = problem.layout, problem.packing, problem.white.idx
     segs = lay.segment[train]
     order = list(dict.fromkeys(segs.tolist()))
@@ -80,10 +90,7 @@ def bootstrap_null(
     Lm = (
         None
         if sigma_model is None
-        else cholesky(
-            np.asarray(sigma_model) + np.eye(len(lay.x)) * 1e-300 + np.diag(np.diag(sigma_model)) * 1e-10,
-            lower=True,
-        )
+        else cholesky(_regular(model_part(sigma_meas, sigma_model, lay, noise_cfg, n_rep)), lower=True)
     )
     Jraw = model_jacobian(pk, lay, base.u)
     raws = [f.raw for f in fps]
@@ -99,8 +106,8 @@ def bootstrap_null(
         y = rows.mean(axis=0)
         if Lm is not None:
             y = y + Lm @ rng.standard_normal(len(y))
-        sm = measurement_covariance(rows, lay, noise_cfg)
-        sig = total_covariance(sm, sigma_model, y, lay, noise_cfg)
+        sm = measurement_covariance(rows, lay, noise_cfg, pool)
+        sig = total_covariance(sm, sigma_model, y, lay, noise_cfg, n_rep)
         W = Whitener(sig, train)
         stacked = W(np.column_stack([Jraw] + raws)) if raws else W(Jraw)
         J, G = stacked[:, :npar], stacked[:, npar:]

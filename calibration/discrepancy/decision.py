@@ -11,6 +11,13 @@ Naming, with ``k*`` the testable candidate of largest ``LR``:
 (b) ``phi_k*`` strictly inside ``(0, upper)`` and its profile-likelihood interval excludes 0
     (``LR_k* >`` 2.706, the 95 % point of the boundary mixture 1/2 chi2_0 + 1/2 chi2_1);
 (c) held-out improvement: one-sided p < ``heldout_alpha`` and the held-out whitened SSE drops;
+(f) held-out adequacy (off by default, ``adequacy_alpha`` 0): what k* leaves on the held-out
+    entries is noise, chi2 p >= ``adequacy_alpha`` (the fitted parameters' uncertainty
+    counted): a mimic from the library closes part of a gap that an effect outside it made
+    (measured with the segment-factor correlation: particle friction 0.6, outside the library,
+    named rolling resistance with 16 % of the held-out gap closed and held-out chi2 p 0.011
+    after); at 0.05 it also costs 2-3 of 15 correct names at 3x the MDE on the analytic
+    benchmark, whose held-out chi2 is not calibrated (a Sigma from six replicates);
 (d) margin >= ``margin`` (default 6) over the runner-up (the fitted candidate of next largest
     LR), measured in the encompassing model: ``chi2(runner-up) - chi2(k*, runner-up)``, the
     evidence for k* given the runner-up.  (The plain difference ``LR_k* - LR_2nd`` of §4.6 grows
@@ -18,8 +25,8 @@ Naming, with ``k*`` the testable candidate of largest ``LR``:
     fixed level; both are reported.)
 
 Outcomes: an untestable candidate (fitted anyway) with ``LR >= LR_k*`` that passes (a) ->
-``untestable``; (a)-(c) pass, (d) fails -> ``ambiguous`` {k*, 2nd}; (a)-(d) -> ``named``; (a)
-fails or (b)/(c) fail -> ``unexplained`` (never a name).
+``untestable``; (a)-(c) and (f) pass, (d) fails -> ``ambiguous`` {k*, 2nd}; (a)-(d), (f) ->
+``named``; (a) fails or (b)/(c)/(f) fail -> ``unexplained`` (never a name).
 
 (e) post-addition residual test (applied in :mod:`~calibration.discrepancy.workflow`): after
 adding k*, the next iteration's outcome must be ``none`` or another name; otherwise the verdict
@@ -35,9 +42,11 @@ def detect(p_chi2: float, p_maxseg: float, p_maxscore: float, alpha: float) -> b
     return min(p_chi2, p_maxseg, p_maxscore) < alpha / 3.0
 
 
-def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_alpha: float) -> dict:
-    """``fitted``: dicts with ``name, testable, LR, phi, upper, heldout {p, dSSE}``.  Returns
-    ``{decision, effect, alternatives, checks, reason}``."""
+def name_effect(
+    fitted: list[dict], lr_threshold: float, margin: float, heldout_alpha: float, adequacy_alpha: float = 0.0
+) -> dict:
+    """``fitted``: dicts with ``name, testable, LR, phi, upper, heldout {p, dSSE}`` and optionally
+    ``adequacy {p}`` (rule f).  Returns ``{decision, effect, alternatives, checks, reason}``."""
     test = sorted((f for f in fitted if f["testable"]), key=lambda f: -f["LR"])
     untest = sorted((f for f in fitted if not f["testable"]), key=lambda f: -f["LR"])
     best = test[0] if test else None
@@ -68,6 +77,8 @@ def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_
         ),
         "c_heldout_improves": bool(ho.get("p") is not None and ho["p"] < heldout_alpha and ho["dSSE"] > 0),
     }
+    ade = (best.get("adequacy") or {}).get("p")
+    checks["f_heldout_adequate"] = bool(adequacy_alpha <= 0 or ade is None or ade >= adequacy_alpha)
     others = [f for f in fitted if f is not best]
     second = max(others, key=lambda f: f["LR"]) if others else None
     checks["d_margin"] = bool(second is None or best.get("margin_lr", best["LR"] - second["LR"]) >= margin)
@@ -80,14 +91,20 @@ def name_effect(fitted: list[dict], lr_threshold: float, margin: float, heldout_
             "reason": f"best LR {best['LR']:.3g} ({best['name']}) below the null threshold "
             f"{lr_threshold:.3g}",
         }
-    if not (checks["b_inside_bounds_and_interval"] and checks["c_heldout_improves"]):
-        failed = [k for k in ("b_inside_bounds_and_interval", "c_heldout_improves") if not checks[k]]
+    rules = ("b_inside_bounds_and_interval", "c_heldout_improves", "f_heldout_adequate")
+    if not all(checks[k] for k in rules):
+        failed = [k for k in rules if not checks[k]]
         return {
             "decision": "unexplained",
             "effect": None,
             "alternatives": [best["name"]],
             "checks": checks,
-            "reason": f"{best['name']} fails {', '.join(failed)}",
+            "reason": f"{best['name']} fails {', '.join(failed)}"
+            + (
+                f" (held-out chi2 p {ade:.3g} after adding it: a gap it does not explain remains)"
+                if not checks["f_heldout_adequate"]
+                else ""
+            ),
         }
     if not checks["d_margin"]:
         return {

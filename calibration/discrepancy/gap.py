@@ -3,15 +3,16 @@
 Whitened RMSE ``R = sqrt(mean z^2)`` of a set of held-out entries (whitened with the Cholesky
 factor of their own Sigma block, so correlated neighbours count once); ``R ~ 1`` is the noise
 floor.  Excess discrepancy ``D = sqrt(max(R^2 - 1, 0))``, gap closure ``1 - D_after / D_before``
-(None when ``D_before = 0``).  Reported per segment and overall, for held-out blocks
-(interpolation) and the held-out condition (a strength level, extrapolation) separately, with
-the raw-unit RMSE (where the entries share one observable, so one unit).
+(None when ``D_before = 0``); rule (f): the held-out chi2 of the extended model, counting the
+uncertainty of its fitted parameters (:func:`heldout_adequacy`).  Reported per segment and
+overall, for held-out blocks (interpolation) and the held-out condition (a strength level,
+extrapolation) separately, with the raw-unit RMSE (where the entries share one observable).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import norm
+from scipy.stats import chi2, norm
 
 from calibration.discrepancy.noise import Whitener
 
@@ -76,3 +77,21 @@ def heldout_improvement(y, m0, mk, sigma, layout) -> dict:
     t = float(r0 @ d) / nd
     dsse = float(2 * r0 @ d - nd * nd)
     return {"T": t, "p": float(norm.sf(t)), "dSSE": dsse}
+
+
+def heldout_adequacy(y, m, sigma, layout, jac=None, cov_u=None) -> dict:
+    """Rule (f): is what the fitted model ``m`` leaves on the held-out entries noise?  The held-out
+    entries are in no fit, so ``r = y - m`` there has covariance ``Sigma_h + J_h Cov(u) J_h^T``
+    (``jac``: ``dm/du`` (n_obs, n_par) at the fit, ``cov_u``: the fit's ``(J^T J)^-1``; without
+    them Sigma_h alone) and ``r^T S^-1 r ~ chi2_n``; ``p`` its upper tail, ``R`` the RMS of the
+    whitened r."""
+    idx = np.flatnonzero(layout.heldout != "")
+    if idx.size == 0:
+        return {"R": None, "n": 0, "p": None}
+    S = np.asarray(sigma, float)[np.ix_(idx, idx)]
+    if jac is not None and cov_u is not None:
+        Jh = np.asarray(jac, float)[idx]
+        S = S + Jh @ np.asarray(cov_u, float) @ Jh.T
+    z = Whitener(S)(np.asarray(y - m, float)[idx])
+    q = float(z @ z)
+    return {"R": float(np.sqrt(q / idx.size)), "n": int(idx.size), "p": float(chi2.sf(q, idx.size))}

@@ -4,14 +4,30 @@
 whitened, training entries), ``F_k = P_perp G_k``, identifiability ``iota_k = |F_k| / |G_k|``,
 one-sided score ``t_k = F_k^T z / |F_k|`` (only phi >= 0 counts), confusability
 ``c_jk = |F_j^T F_k| / (|F_j| |F_k|)``.  Untestable: ``iota_k < iota_min`` (default 0.15), a
-required layout feature missing (e.g. ``S6`` for wall friction, ``multi_speed`` for rate), or no
-signal at all.  MDE: the strength whose orthogonal signal ``|F_k| phi`` (mean kind) or
-``|F_k| probe (phi / probe)^2`` (variance kind, quadratic near 0) reaches
-``z_{1 - alpha/K} + z_{power}``, K the number of testable candidates; in the candidate's units.
+required layout feature missing (e.g. ``S6`` for wall friction, ``multi_speed`` for rate), no
+signal at all, or a fingerprint not resolved from its own noise.  MDE: the strength whose
+orthogonal signal ``|F_k| phi`` (mean kind) or ``|F_k| probe (phi / probe)^2`` (variance kind,
+quadratic near 0) reaches ``z_{1 - alpha/K} + z_{power}``, K the number of testable candidates;
+in the candidate's units.
+
+Fingerprint noise: a model may give the covariance of its fingerprint estimates
+(``fingerprint_noise(layout) -> {name: A (r, n_obs)}``, ``Cov = A^T A`` per unit phi; the DEM
+model's comes from the seed-to-seed scatter of its probe-minus-reference runs).  Its whitened,
+projected trace ``nu_k = |P_perp L^-1 A^T|_F^2`` is the part of ``|F_k|^2`` that noise gives on
+average, so ``snr_k = |F_k|^2 / nu_k`` says how much of a fingerprint is signal.  On data with
+the effect at phi the score's mean is ``phi (|F_k|^2 - nu_k) / |F_k|`` (the noise is independent
+of the data); ``mde_noise_aware`` uses that in place of ``|F_k| phi`` (None when nu_k >= |F_k|^2).
+``snr_min`` > 0 makes a candidate with ``snr_k < snr_min`` untestable; the default 0 leaves this
+off, because the measured signal/noise does not predict detection well: at the micro scale the
+wall-friction fingerprint has snr 0.5-1.0 (correlated whitening) and is still named on 2 of 4
+data sets with it hidden, while rolling resistance and plasticity at the tiny scale (snr 1.6-6)
+are missed.  An effect that acts during the die fill changes the packing, so its probe runs lose
+the common random numbers.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,14 +47,31 @@ class Fingerprint:
     reason: str
     score: float = 0.0
     mde: float | None = None
+    mde_noise_aware: float | None = None
+    noise: float = 0.0  # nu_k: expected |F_k|^2 from the fingerprint's own noise (0: none given)
+
+    @property
+    def snr(self) -> float | None:
+        return None if self.noise <= 0 else float(self.F @ self.F) / self.noise
+
+    @property
+    def signal_norm(self) -> float:
+        """The expected score per unit phi, ``max(|F|^2 - nu, 0) / |F|``: the true orthogonal
+        signal ``|F_true|`` times the cosine between it and the noisy estimate ``F``."""
+        nf2 = float(self.F @ self.F)
+        return max(nf2 - self.noise, 0.0) / np.sqrt(nf2) if nf2 > 0 else 0.0
 
 
-def fingerprints(problem: Problem, base: FitResult, candidates, iota_min: float = 0.15) -> list[Fingerprint]:
+def fingerprints(
+    problem: Problem, base: FitResult, candidates, iota_min: float = 0.15, snr_min: float = 0.0
+) -> list[Fingerprint]:
     """Fingerprints of the ``candidates`` not already in the packing, at the base fit."""
     pk, lay = problem.packing, problem.layout
     theta, phi = pk.split(base.x)
     m0 = base.m
     Q = projector_basis(base.J)
+    get = getattr(pk.model, "fingerprint_noise", None)
+    noise = (get(lay) if get is not None else None) or {}
     out = []
     for c in candidates:
         if c.name in pk.free or c.name in pk.fixed:
@@ -48,6 +81,11 @@ def fingerprints(problem: Problem, base: FitResult, candidates, iota_min: float 
         F = perp(Q, G)
         ng, nf = float(np.linalg.norm(G)), float(np.linalg.norm(F))
         iota = nf / ng if ng > 0 else 0.0
+        nu = 0.0
+        if noise.get(c.name) is not None:
+            A = np.asarray(noise[c.name], float)
+            nu = float(np.sum(perp(Q, problem.white(A.T)) ** 2))
+        snr = nf * nf / nu if nu > 0 else math.inf
         missing = [r for r in c.requires if r not in lay.features]
         if missing:
             testable, reason = (
@@ -64,9 +102,18 @@ def fingerprints(problem: Problem, base: FitResult, candidates, iota_min: float 
                     f"{c.experiment or 'add a separating measurement'}"
                 ),
             )
+        elif snr < snr_min:
+            testable, reason = (
+                False,
+                (
+                    f"fingerprint not resolved from the scatter of its probe runs (|F|^2 = {nf * nf:.3g}, "
+                    f"{nu:.3g} of it expected from that scatter: signal/noise {snr:.2f} < {snr_min:g}); "
+                    "more probe seeds or a larger die fill"
+                ),
+            )
         else:
             testable, reason = True, ""
-        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason))
+        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason, noise=nu))
     return out
 
 
@@ -85,19 +132,22 @@ def confusability(fps: list[Fingerprint]) -> np.ndarray:
 
 
 def minimum_detectable(fps: list[Fingerprint], candidates, alpha: float = 0.05, power: float = 0.8) -> None:
-    """Set ``mde`` (candidate units) on each testable fingerprint (None on untestable ones)."""
+    """Set ``mde`` and ``mde_noise_aware`` (candidate units) on each testable fingerprint (None
+    on untestable ones)."""
     by = {c.name: c for c in candidates}
     k = max(1, sum(f.testable for f in fps))
     need = float(norm.ppf(1.0 - alpha / k) + norm.ppf(power))
+    def one(nf, c):
+        if nf <= 0:
+            return None
+        if c.kind == "mean":
+            return need / nf
+        return c.probe * float(np.sqrt(need / (nf * c.probe)))  # signal |F| probe (phi/probe)^2
+
     for f in fps:
-        nf = float(np.linalg.norm(f.F))
         c = by[f.name]
-        if not f.testable or nf == 0:
-            f.mde = None
-        elif c.kind == "mean":
-            f.mde = need / nf
-        else:  # signal |F| probe (phi/probe)^2 with F per unit phi at the probe
-            f.mde = c.probe * float(np.sqrt(need / (nf * c.probe)))
+        f.mde = one(float(np.linalg.norm(f.F)), c) if f.testable else None
+        f.mde_noise_aware = one(f.signal_norm, c) if f.testable else None
 
 
 def segment_profile(fp: Fingerprint, segments: np.ndarray) -> dict:

@@ -21,8 +21,16 @@ from threadpoolctl import threadpool_limits
 
 from calibration.discrepancy.bootstrap import BOOTSTRAP_DEFAULTS, Null, bootstrap_null, segment_stats
 from calibration.discrepancy.decision import detect, name_effect
-from calibration.discrepancy.fit import FIT_DEFAULTS, Problem, extended_fit, fit, joint_fit, profile_chi2
-from calibration.discrepancy.gap import closure, heldout_gap, heldout_improvement
+from calibration.discrepancy.fit import (
+    FIT_DEFAULTS,
+    Problem,
+    extended_fit,
+    fit,
+    joint_fit,
+    model_jacobian,
+    profile_chi2,
+)
+from calibration.discrepancy.gap import closure, heldout_adequacy, heldout_gap, heldout_improvement
 from calibration.discrepancy.model import Packing
 from calibration.discrepancy.noise import (
     NOISE_DEFAULTS,
@@ -44,9 +52,11 @@ DECISION_DEFAULTS = {
     "alpha": 0.05,
     "margin": 6.0,
     "heldout_alpha": 0.05,
+    "adequacy_alpha": 0.0,
     "max_additions": 2,
     "shortlist": 3,
     "iota_min": 0.15,
+    "snr_min": 0.0,
     "power": 0.8,
 }
 DEFAULTS = {
@@ -65,9 +75,11 @@ _RANGES = {
     ("decision", "alpha"): (float, 1e-4, 0.5),
     ("decision", "margin"): (float, 0, 1e6),
     ("decision", "heldout_alpha"): (float, 1e-4, 0.5),
+    ("decision", "adequacy_alpha"): (float, 0, 0.5),
     ("decision", "max_additions"): (int, 1, 2),
     ("decision", "shortlist"): (int, 1, 50),
     ("decision", "iota_min"): (float, 0, 0.99),
+    ("decision", "snr_min"): (float, 0, 1000),
     ("decision", "power"): (float, 0.5, 0.999),
 }
 
@@ -136,15 +148,15 @@ def _profile_interval(problem: Problem, ext, cand, level: float = 3.841) -> tupl
     return lo, hi
 
 
-def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cfg, rng_fit, rng_boot):
+def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cfg, rng_fit, rng_boot, pool):
     dcfg = cfg["decision"]
-    sigma = total_covariance(sigma_meas, sigma_model, y, layout, cfg["noise"])
+    sigma = total_covariance(sigma_meas, sigma_model, y, layout, cfg["noise"], n_rep)
     train = np.flatnonzero(layout.train)
     W = Whitener(sigma, train)
     packing = Packing(model, tuple(added))
     problem = Problem(packing, layout, y, W)
     base = fit(problem, rng_fit, cfg["fit"]["n_starts"], warm=warm, max_nfev=cfg["fit"]["max_nfev"])
-    fps = fingerprints(problem, base, model.candidates, dcfg["iota_min"])
+    fps = fingerprints(problem, base, model.candidates, dcfg["iota_min"], dcfg["snr_min"])
     minimum_detectable(fps, model.candidates, dcfg["alpha"], dcfg["power"])
     t = scores(fps, base.z)
     for f, tk in zip(fps, t, strict=True):
@@ -160,6 +172,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         rng_boot,
         cfg["bootstrap"]["B"],
         cfg["bootstrap"]["refit_steps"],
+        pool,
     )
     segs = layout.segment[train]
     seg_obs = segment_stats(base.z, segs, null.segments)
@@ -187,9 +200,11 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "score": f.score,
             "score_p": Null.pvalue(null.scores[:, k], f.score) if f.testable else None,
             "identifiability": f.iota,
+            "fingerprint_snr": _f(f.snr),
             "testable": f.testable,
             "reason": f.reason,
             "mde": _f(f.mde),
+            "mde_noise_aware": _f(f.mde_noise_aware),
             "units": by[f.name].units,
             "LR": None,
             "delta_bic": None,
@@ -197,6 +212,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "p_value": None,
             "strength": None,
             "heldout": None,
+            "heldout_after": None,
             "fitted": False,
             "segment_profile": segment_profile(f, segs),
             "confusability": {g.name: float(conf[k, j]) for j, g in enumerate(fps) if j != k},
@@ -260,6 +276,8 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         except np.linalg.LinAlgError:
             se = math.inf
         ho = heldout_improvement(y, base.m, ext.m, sigma, layout)
+        jac = model_jacobian(pr.packing, layout, ext.u)
+        ade = heldout_adequacy(y, ext.m, sigma, layout, jac, np.linalg.pinv(ext.J.T @ ext.J))
         row = table[f.name]
         row.update(
             fitted=True,
@@ -275,6 +293,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
                 "interval": "wald",
             },
             heldout=ho,
+            heldout_after=ade,
         )
         fitted.append(
             {
@@ -284,6 +303,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
                 "phi": phi,
                 "upper": cand.upper,
                 "heldout": ho,
+                "adequacy": ade,
                 "reason": f.reason,
             }
         )
@@ -305,7 +325,9 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "runner_up_lr_given_this": max(chi_b - both.chi2, 0.0),
             "lr_difference": best["LR"] - second["LR"],
         }
-    verdict = name_effect(fitted, out["thresholds"]["max_lr"], dcfg["margin"], dcfg["heldout_alpha"])
+    verdict = name_effect(
+        fitted, out["thresholds"]["max_lr"], dcfg["margin"], dcfg["heldout_alpha"], dcfg["adequacy_alpha"]
+    )
     if verdict["decision"] == "named":
         k = verdict["effect"]
         pr, ext = exts[k]
@@ -314,6 +336,14 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         out["ext"] = ext
     out["decision"] = verdict
     return out
+
+
+def scatter_sets(model, layout) -> list:
+    """The model's packing-seed row sets (``model.scatter_rows(layout)``, optional in the model
+    protocol) that the noise correlation pools with the measured replicates."""
+    get = getattr(model, "scatter_rows", None)
+    rows = get(layout) if get is not None else None
+    return [] if rows is None else [np.asarray(rows, float)]
 
 
 def _public(it: dict) -> dict:
@@ -336,7 +366,8 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
         raise ValueError(f"observation {layout.labels()[bad]} is not finite in the measured data")
     y = rows.mean(axis=0)
     n_rep = rows.shape[0]
-    sigma_meas = measurement_covariance(rows, layout, cfg["noise"])
+    pool = scatter_sets(model, layout)
+    sigma_meas = measurement_covariance(rows, layout, cfg["noise"], pool)
     ss = np.random.SeedSequence(seed)
     rng_fit, rng_boot = (np.random.default_rng(s) for s in ss.spawn(2))
     theta_ref = 0.5 * (np.asarray(model.theta_low, float) + np.asarray(model.theta_high, float))
@@ -345,11 +376,11 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
     for _ in range(cfg["decision"]["max_additions"] + 1):
         theta_now = theta_ref if warm is None else warm[: len(theta_ref)]
         sm = model.model_covariance(theta_now, layout)
-        it = _iteration(model, layout, y, sigma_meas, sm, n_rep, added, warm, cfg, rng_fit, rng_boot)
+        it = _iteration(model, layout, y, sigma_meas, sm, n_rep, added, warm, cfg, rng_fit, rng_boot, pool)
         if sm is not None and warm is None:  # Sigma_model at the fitted theta, then once more
             sm = model.model_covariance(it["base"].x[: len(theta_ref)], layout)
             it = _iteration(
-                model, layout, y, sigma_meas, sm, n_rep, added, it["base"].x, cfg, rng_fit, rng_boot
+                model, layout, y, sigma_meas, sm, n_rep, added, it["base"].x, cfg, rng_fit, rng_boot, pool
             )
         iters.append(it)
         first = first or it
@@ -401,6 +432,7 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
         "vectors": {
             "y": y.tolist(),
             "sd": sd.tolist(),
+            "sigma": sigma0.tolist(),
             "m_before": first["base"].m.tolist(),
             "m_after": np.asarray(m_after).tolist(),
         },

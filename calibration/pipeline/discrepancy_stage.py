@@ -116,6 +116,7 @@ def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: 
     from calibration.discrepancy.model import Packing
     from calibration.discrepancy.noise import Whitener, measurement_covariance, total_covariance
     from calibration.discrepancy.observations import Layout
+    from calibration.discrepancy.workflow import scatter_sets
 
     path = Path(out) / "baseline.json"
     if path.is_file():
@@ -126,10 +127,11 @@ def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: 
     rows = layout.vectors(measured)
     y = rows.mean(axis=0)
     model = _base_model(setup, design_out, punch_speed=measured.punch_speed)
-    sigma_meas = measurement_covariance(rows, layout, cfg["noise"])
+    sigma_meas = measurement_covariance(rows, layout, cfg["noise"], scatter_sets(model, layout))
     theta = np.full(setup.space.dim, 0.5)
     for _ in range(2):  # Sigma_model at the centre, then at the first fit
-        sigma = total_covariance(sigma_meas, model.model_covariance(theta, layout), y, layout, cfg["noise"])
+        sm = model.model_covariance(theta, layout)
+        sigma = total_covariance(sigma_meas, sm, y, layout, cfg["noise"], len(rows))
         problem = Problem(Packing(model, ()), layout, y, Whitener(sigma, np.flatnonzero(layout.train)))
         res = fit(problem, np.random.default_rng(analysis["seed"]), cfg["fit"]["n_starts"], warm=theta,
                   max_nfev=cfg["fit"]["max_nfev"])  # fmt: skip
@@ -239,7 +241,8 @@ def verdict(setup: DiscrepancySetup, measured_dir, analysis: dict, out: Path, de
     layout = Layout.from_measured(measured, res["config"]["layout"])
     y = np.asarray(res["vectors"]["y"], float)
     sd = np.asarray(res["vectors"]["sd"], float)
-    sigma = np.diag(sd**2)
+    # the analysis Sigma (correlated: a shift of the whole curve counts once); older files: its diagonal
+    sigma = np.asarray(res["vectors"]["sigma"], float) if "sigma" in res["vectors"] else np.diag(sd**2)
     pdir = probe_dir(setup, design_out, out)
     ref = [load_curves(pdir / "probe" / f"ref_s{k[1:]}.nc") for k in confirm_names(setup)]
     conf = [load_curves(out / "confirm" / f"{k}.nc") for k in confirm_names(setup)]
@@ -251,7 +254,7 @@ def verdict(setup: DiscrepancySetup, measured_dir, analysis: dict, out: Path, de
         gc = closure(before, after)
         block.update({"gap_before": before, "gap_after": after, "gap_closure": gc,
                       "m_before": m_before.tolist(), "m_after": m_after.tolist(),
-                      "sigma": "diagonal of the analysis Sigma, before and after"})  # fmt: skip
+                      "sigma": "the analysis Sigma, before and after"})  # fmt: skip
         theta, effects = _final_model(res, setup)
         x = setup.space.from_unit(theta)
         block["theta"] = {p.name: float(v) for p, v in zip(setup.space, x, strict=True)}
@@ -343,7 +346,10 @@ def verdict_dataset(verdicts: dict):
                                             "(1 yes, 0 no, -1 nothing named)"})  # fmt: skip
     for key, long in (("score", "score t_k"), ("identifiability", "identifiability iota_k"),
                       ("LR", "likelihood ratio of the extended fit"), ("p_value", "p-value of the LR"),
-                      ("mde", "minimum detectable strength (in the effect's units)")):  # fmt: skip
+                      ("mde", "minimum detectable strength (in the effect's units)"),
+                      ("mde_noise_aware", "minimum detectable strength net of the fingerprint noise "
+                                          "(in the effect's units)"),
+                      ("fingerprint_snr", "fingerprint signal/noise |F|^2 / nu")):  # fmt: skip
         data = _table(verdicts, cases, "candidates", cands, key)
         attrs = {"units": "1", "long_name": long}
         ds[f"disc_candidate_{key.lower()}"] = (("dcase", "candidate"), data, attrs)

@@ -206,6 +206,31 @@ def test_dem_model_reproduces_a_linear_effect_and_carries_the_seed_scatter():
     assert np.all(cov[loading] <= 1.5e-4)
 
 
+def test_fingerprint_noise_is_the_seed_scatter_of_the_probe_differences():
+    """Probe runs whose effect differs per seed (0.3 (1 + delta), delta = -0.5, 0, 0.5): on the
+    transmission ratio d_k = -0.2 (1 + delta_k) per unit strength, so the fingerprint's variance
+    there is var(d) / n = 0.04 * 0.25 / 3; where probe and reference share the packing exactly
+    (the loading curve), none."""
+    space = ParameterSpace.from_dict([{"name": "a", "low": 0.0, "high": 1.0, "units": "1", "scale": "linear",
+                                       "target": "seed"}])  # fmt: skip
+    U = np.linspace(0, 1, 7)[:, None]
+    design = [_curves(u, 0.0, 0) for u in U[:, 0]]
+    refs = [_curves(0.5, 0.0, k) for k in (-1, 0, 1)]
+    per_seed = zip((-0.5, 0, 0.5), (-1, 0, 1), strict=True)
+    probes = {"wall_friction": [_curves(0.5, 0.3 * (1 + dk), k) for dk, k in per_seed],
+              "rolling_resistance": [_curves(0.5, 0.3, k) for k in (-1, 0, 1)]}  # fmt: skip
+    steps = {"wall_friction": 0.3, "rolling_resistance": 0.3}
+    model = DEMModel(space, U, design, refs, probes, steps, np.array([0.5]))
+    cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
+    layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in (-1, 0, 1)]), cfg)
+    noise = model.fingerprint_noise(layout)
+    var = np.sum(noise["wall_friction"] ** 2, axis=0)
+    ratio = layout.observable == "transmission_ratio"
+    np.testing.assert_allclose(var[ratio], 0.04 * 0.25 / 3, rtol=1e-9)
+    assert np.max(np.abs(var[~ratio])) < 1e-20
+    assert np.max(np.abs(noise["rolling_resistance"])) < 1e-12  # the same effect at every seed
+
+
 def _gap(d):
     return {"all": {"overall": {"D": d}}}
 

@@ -53,6 +53,7 @@ def test_one_replicate_needs_fallback(data):
         ({"bootstrap": {"B": 50}}, "3 / decision.alpha"),
         ({"decision": {"alpha": 0.9}}, "decision.alpha"),
         ({"decision": {"max_additions": 3}}, "decision.max_additions"),
+        ({"decision": {"adequacy_alpha": 0.9}}, "decision.adequacy_alpha"),
         ({"fit": {"n_starts": 0}}, "fit.n_starts"),
         ({"decision": {"typo": 1}}, "unknown decision config key"),
         ({"noise": {"floor": {"strength_mean": -1}}}, "noise.floor"),
@@ -64,7 +65,7 @@ def test_bad_config_names_key_and_range(cfg, match):
         resolve_config(cfg)
 
 
-def _c(name, lr, testable=True, phi=0.1, p=0.001, dsse=1.0, margin=None):
+def _c(name, lr, testable=True, phi=0.1, p=0.001, dsse=1.0, margin=None, adequacy=None):
     d = {
         "name": name,
         "testable": testable,
@@ -76,6 +77,8 @@ def _c(name, lr, testable=True, phi=0.1, p=0.001, dsse=1.0, margin=None):
     }
     if margin is not None:
         d["margin_lr"] = margin
+    if adequacy is not None:
+        d["adequacy"] = {"p": adequacy}
     return d
 
 
@@ -90,3 +93,36 @@ def test_naming_rules():
     assert name_effect([_c("a", 50, phi=1.0, margin=20)], 9.0, 6.0, 0.05)["decision"] == "unexplained"
     unt = name_effect([_c("a", 30, margin=10), _c("r", 80, testable=False)], 9.0, 6.0, 0.05)
     assert unt["decision"] == "untestable" and unt["effect"] is None
+
+
+def test_heldout_adequacy_rule():
+    """Rule (f): a name stands only if the held-out remainder after it is noise."""
+    ok = name_effect([_c("a", 50, margin=20, adequacy=0.2)], 9.0, 6.0, 0.05, 0.05)
+    assert ok["decision"] == "named" and ok["checks"]["f_heldout_adequate"]
+    bad = name_effect([_c("a", 50, margin=20, adequacy=0.01)], 9.0, 6.0, 0.05, 0.05)
+    assert bad["decision"] == "unexplained" and bad["alternatives"] == ["a"]
+    assert "f_heldout_adequate" in bad["reason"] and "0.01" in bad["reason"]
+    # alpha 0 turns the rule off
+    assert name_effect([_c("a", 50, margin=20, adequacy=0.01)], 9.0, 6.0, 0.05, 0.0)["decision"] == "named"
+
+
+def test_heldout_adequacy_is_the_chi2_tail():
+    from scipy.stats import chi2
+
+    from calibration.discrepancy.gap import heldout_adequacy
+
+    cs = synthesize({}, seed=5, n_load=200, n_unload=100)
+    lay = Layout.from_measured(cs)
+    idx = np.flatnonzero(lay.heldout != "")
+    sigma = np.diag(np.full(lay.n_obs, 4.0))
+    m = np.zeros(lay.n_obs)
+    y = np.zeros(lay.n_obs)
+    y[idx] = 2.0 * 1.5  # every held-out z = 1.5
+    a = heldout_adequacy(y, m, sigma, lay)
+    assert a["n"] == len(idx) and a["R"] == pytest.approx(1.5)
+    assert a["p"] == pytest.approx(chi2.sf(len(idx) * 2.25, len(idx)), rel=1e-12)
+    # a fitted parameter that moves every held-out entry alike (dm/du = 1, Var(u) = 0.5): S = 4 I
+    # + 0.5 1 1^T, so r = 3 (all entries) gives r^T S^-1 r = 9 n / (4 + 0.5 n)
+    n = len(idx)
+    b = heldout_adequacy(y, m, sigma, lay, np.ones((lay.n_obs, 1)), np.array([[0.5]]))
+    assert b["p"] == pytest.approx(chi2.sf(9 * n / (4 + 0.5 * n), n), rel=1e-9)
