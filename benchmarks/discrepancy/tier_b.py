@@ -48,12 +48,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="benchmarks/out/discrepancy_tier_b.json", help="summary JSON")
     ap.add_argument("--probe-at", choices=("fit", "centre"), default=None,
                     help="override the setup's probe_at ('centre': probes shared by every cell)")
+    ap.add_argument("--reference-seeds", type=int, default=None,
+                    help="override the setup's reference_seeds (probe seeds of mean effects follow)")
     args = ap.parse_args(argv)
-    if args.probe_at and args.confirm:
-        ap.error("--probe-at applies to the analysis runs only; with --confirm set probe_at in --setup")
+    if (args.probe_at or args.reference_seeds) and args.confirm:
+        ap.error("--probe-at / --reference-seeds apply to the analysis runs only; with --confirm set "
+                 "them in --setup")
     setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
     if args.probe_at:
         setup = dataclasses.replace(setup, probe_at=args.probe_at)
+    if args.reference_seeds:
+        setup = dataclasses.replace(setup, reference_seeds=args.reference_seeds)
     work = ROOT / args.work
     model = work / "model"
     rows = []
