@@ -101,6 +101,10 @@ class DEMModel:
         gp_cols = np.flatnonzero(np.all(np.isfinite(V), axis=0))
         sur = CurveSurrogate(noise=True, seed=self.seed).fit(self.design_unit, V[:, gp_cols])
         ref = layout.mean_vector(curveset(self.reference, self.punch_speed))
+        # one row per reference run (one packing seed each); None below two seeds
+        ref_rows = None
+        if len(self.reference) > 1:
+            ref_rows = layout.vectors(curveset(self.reference, self.punch_speed))
         prints, print_noise = {}, {}
         for k, runs in self.probes.items():
             n = len(runs)
@@ -108,23 +112,22 @@ class DEMModel:
             probe = layout.mean_vector(curveset(runs, self.punch_speed))
             d = (probe - base) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
-            print_noise[k] = self._print_noise(layout, k, runs)
-        parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints,
-                 "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols)}
+            print_noise[k] = self._print_noise(layout, k, runs, ref_rows)
+        parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints, "ref_rows": ref_rows,
+                 "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows)}
         self._cache[key] = parts
         return parts
 
-    def _print_noise(self, layout, k: str, runs) -> np.ndarray | None:
+    def _print_noise(self, layout, k: str, runs, ref_rows) -> np.ndarray | None:
         """Factor ``A (n, n_obs)`` of the covariance of effect ``k``'s fingerprint (per unit of
-        strength): the per-seed differences ``d_i = v(probe_i) - v(reference_i)``, centred and
-        scaled so ``A^T A = S_d / n / step^2`` (``S_d`` their sample covariance).  None for a
-        variance effect (its fingerprint pools every seed) or fewer than two seeds."""
+        strength): the per-seed differences ``d_i = v(probe_i) - v(reference_i)`` (``ref_rows``:
+        the reference runs' rows), centred and scaled so ``A^T A = S_d / n / step^2`` (``S_d``
+        their sample covariance).  None for a variance effect (its fingerprint pools every
+        seed) or fewer than two seeds."""
         n = len(runs)
-        if EFFECTS[k].kind != "mean" or n < 2:
+        if EFFECTS[k].kind != "mean" or n < 2 or ref_rows is None:
             return None
-        d = np.array([layout.vectors(curveset([p], self.punch_speed))[0]
-                      - layout.vectors(curveset([r], self.punch_speed))[0]
-                      for p, r in zip(runs, self.reference[:n], strict=True)])  # fmt: skip
+        d = layout.vectors(curveset(runs, self.punch_speed)) - ref_rows[:n]
         d = np.where(np.isfinite(d), d, 0.0)
         return (d - d.mean(axis=0)) / (np.sqrt(n * (n - 1.0)) * self.probe_steps[k])
 
@@ -132,7 +135,7 @@ class DEMModel:
         """``{effect: A or None}``, ``Cov(fingerprint) = A^T A`` (:meth:`_print_noise`)."""
         return dict(self._parts(layout)["print_noise"])
 
-    def _seed_scatter(self, layout, gp_cols) -> np.ndarray:
+    def _seed_scatter(self, layout, gp_cols, ref_rows) -> np.ndarray:
         """Sigma_DEM (n_obs,): the packing-seed variance of one run, from the reference runs
         (one per seed), pooled over each segment's entries (a few seeds give a rough variance
         per entry, a segment's mean of them is steadier).  The base model's runs share one
@@ -140,10 +143,9 @@ class DEMModel:
         this variance is part of the model's error.  For the replicate-scatter observable
         (one value from all reference seeds) the variance of a log SD, 1 / (2 dof)."""
         out = np.zeros(layout.n_obs)
-        if len(self.reference) < 2:
+        if ref_rows is None:
             return out
-        R = layout.vectors(curveset(self.reference, self.punch_speed))
-        var = np.var(R, axis=0, ddof=1)
+        var = np.var(ref_rows, axis=0, ddof=1)
         cols = np.zeros(layout.n_obs, bool)
         cols[gp_cols] = True
         for seg in dict.fromkeys(layout.segment.tolist()):
@@ -176,9 +178,7 @@ class DEMModel:
         """The layout vectors ``(n_seeds, n_obs)`` of the reference runs (one packing seed
         each; None below two): the model's packing scatter, pooled into the noise
         correlation (:func:`calibration.discrepancy.noise.segment_factor`)."""
-        if len(self.reference) < 2:
-            return None
-        return layout.vectors(curveset(self.reference, self.punch_speed))
+        return self._parts(layout)["ref_rows"]
 
     def model_covariance(self, theta, layout) -> np.ndarray:
         """Diagonal: the surrogate's latent variance plus the packing-seed variance

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import cholesky
 
-from calibration.discrepancy.fit import FitResult, Problem, model_jacobian, projector_basis
+from calibration.discrepancy.fit import FitResult, Problem, projector_basis
 from calibration.discrepancy.noise import Whitener, measurement_covariance, model_part, total_covariance
 
 BOOTSTRAP_DEFAULTS = {"B": 200, "refit_steps": 3}
@@ -92,7 +92,7 @@ def bootstrap_null(
         if sigma_model is None
         else cholesky(_regular(model_part(sigma_meas, sigma_model, lay, noise_cfg, n_rep)), lower=True)
     )
-    Jraw = model_jacobian(pk, lay, base.u)
+    Jraw = base.dm_du
     raws = [f.raw for f in fps]
     npar = Jraw.shape[1]
     testable = np.array([f.testable for f in fps], bool)

@@ -44,6 +44,7 @@ class FitResult:
     J: np.ndarray  # -dz/du (n_train, n_par)
     m: np.ndarray  # full prediction (n_obs,)
     names: list
+    dm_du: np.ndarray | None = None  # raw dm/du (n_obs, n_par), every entry (J is its whitened training rows)
 
 
 def model_jacobian(packing: Packing, layout, u: np.ndarray, h: float = 1e-4) -> np.ndarray:
@@ -58,11 +59,6 @@ def model_jacobian(packing: Packing, layout, u: np.ndarray, h: float = 1e-4) -> 
             (packing.predict(packing.to_x(up), layout) - packing.predict(packing.to_x(dn), layout)) / (a + b)
         )
     return np.column_stack(cols)
-
-
-def jacobian(problem: Problem, u: np.ndarray) -> np.ndarray:
-    """Whitened ``J = -dz/du`` (n_train, n_par)."""
-    return problem.white(model_jacobian(problem.packing, problem.layout, u))
 
 
 def _fit(problem: Problem, starts, max_nfev: int) -> FitResult:
@@ -87,14 +83,16 @@ def _fit(problem: Problem, starts, max_nfev: int) -> FitResult:
     u = best[1]
     x = problem.packing.to_x(u)
     z = problem.residual_u(u)
+    dm_du = model_jacobian(problem.packing, problem.layout, u)
     return FitResult(
         x,
         u,
         float(z @ z),
         z,
-        jacobian(problem, u),
+        problem.white(dm_du),
         problem.packing.predict(x, problem.layout),
         problem.packing.names,
+        dm_du,
     )
 
 

@@ -97,7 +97,11 @@ def _lw_shrinkage(x: np.ndarray) -> float:
 
 def correlation_mode(config: dict | None, n_rep: int) -> str:
     """The correlation estimator ``noise.correlation`` resolves to with ``n_rep`` replicates."""
-    cfg = check_noise_config(config)
+    return _mode(check_noise_config(config), n_rep)
+
+
+def _mode(cfg: dict, n_rep: int) -> str:
+    """:func:`correlation_mode` of an already checked config (the bootstrap calls it per draw)."""
     mode = cfg["correlation"]
     if mode == "auto":
         mode = "shrinkage" if n_rep >= cfg["min_replicates_corr"] else "segment_factor"
@@ -136,17 +140,16 @@ def segment_factor(sets: list[np.ndarray], segments: np.ndarray, max_corr: float
             if n > 0:
                 B[a, b] = (blk.sum() - (np.trace(blk) if a == b else 0.0)) / n
                 W[a, b] = n
-    w, v = np.linalg.eigh(B * (W > 0))
+    w, v = np.linalg.eigh(B)  # start: the leading eigenpair of the block means
     lam = np.sqrt(max(w[-1], 0.0)) * v[:, -1] * (1.0 if v[:, -1].sum() >= 0 else -1.0)
     for _ in range(100):  # weighted rank-one fit: l_a = sum_b W B l_b / sum_b W l_b^2
         den = W @ lam**2
         new = np.where(den > 0, (W * B) @ lam / np.where(den > 0, den, 1.0), 0.0)
-        if np.max(np.abs(new - lam)) < 1e-10:
-            lam = new
+        step, lam = np.max(np.abs(new - lam)), new
+        if step < 1e-10:
             break
-        lam = new
     lam = np.clip(lam, -np.sqrt(max_corr), np.sqrt(max_corr))
-    per = np.zeros(m)
+    per = np.empty(m)
     for a, ia in enumerate(idx):
         per[ia] = lam[a]
     R = np.outer(per, per)
@@ -203,7 +206,7 @@ def measurement_covariance(
         floor = np.array([cfg["floor"][str(o)] for o in layout.observable]) * scale
         var_row = np.maximum(var_row, floor**2)
         corr = np.eye(m)
-        mode = correlation_mode(cfg, n_rep)
+        mode = _mode(cfg, n_rep)
         if mode == "segment_factor":
             e = np.flatnonzero(est)
             sets = [rows[:, e]] + [np.asarray(p, float)[:, e] for p in (pool or [])]
@@ -232,10 +235,14 @@ def model_part(
     """``Sigma_model`` as it enters the total: with the ``segment_factor`` correlation (for
     ``n_rep`` replicates) its variances on the estimated entries take the correlation of
     ``sigma_meas`` there; else unchanged."""
+    return _model_part(sigma_meas, sigma_model, layout, check_noise_config(config), n_rep)
+
+
+def _model_part(sigma_meas, sigma_model, layout: Layout, config: dict, n_rep: int | None) -> np.ndarray:
     sm = np.asarray(sigma_model, float)
     if sm.shape != np.shape(sigma_meas):
         raise ValueError(f"model_covariance has shape {sm.shape}, the layout needs {np.shape(sigma_meas)}")
-    if n_rep is None or correlation_mode(config, n_rep) != "segment_factor":
+    if n_rep is None or _mode(config, n_rep) != "segment_factor":
         return sm
     e = np.flatnonzero(np.isnan(layout.fixed_variance))
     sub = np.asarray(sigma_meas, float)[np.ix_(e, e)]
@@ -261,7 +268,7 @@ def total_covariance(
     cfg = check_noise_config(config)
     sigma = np.array(sigma_meas, float, copy=True)
     if sigma_model is not None:
-        sigma += model_part(sigma, sigma_model, layout, cfg, n_rep)
+        sigma += _model_part(sigma, sigma_model, layout, cfg, n_rep)
     floor = np.array([cfg["floor"][str(o)] for o in layout.observable])
     rel = np.array([NOISE_KIND[o] == "relative" for o in layout.observable])
     floor[rel] *= np.abs(y[rel])

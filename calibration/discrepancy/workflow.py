@@ -27,7 +27,6 @@ from calibration.discrepancy.fit import (
     extended_fit,
     fit,
     joint_fit,
-    model_jacobian,
     profile_chi2,
 )
 from calibration.discrepancy.gap import closure, heldout_adequacy, heldout_gap, heldout_improvement
@@ -276,8 +275,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         except np.linalg.LinAlgError:
             se = math.inf
         ho = heldout_improvement(y, base.m, ext.m, sigma, layout)
-        jac = model_jacobian(pr.packing, layout, ext.u)
-        ade = heldout_adequacy(y, ext.m, sigma, layout, jac, np.linalg.pinv(ext.J.T @ ext.J))
+        ade = heldout_adequacy(y, ext.m, sigma, layout, ext.dm_du, np.linalg.pinv(ext.J.T @ ext.J))
         row = table[f.name]
         row.update(
             fitted=True,
