@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from .discrepancy.model import Candidate
+from .discrepancy.observations import log_sd_variance
 from .effects import EFFECTS
 from .surrogate import CurveSurrogate
 from .synthesize import curveset_of
@@ -119,17 +120,28 @@ class DEMModel:
         return parts
 
     def _print_noise(self, layout, k: str, runs, ref_rows) -> np.ndarray | None:
-        """Factor ``A (n, n_obs)`` of the covariance of effect ``k``'s fingerprint (per unit of
-        strength): the per-seed differences ``d_i = v(probe_i) - v(reference_i)`` (``ref_rows``:
-        the reference runs' rows), centred and scaled so ``A^T A = S_d / n / step^2`` (``S_d``
-        their sample covariance).  None for a variance effect (its fingerprint pools every
-        seed) or fewer than two seeds."""
+        """Factor ``A (r, n_obs)`` of the covariance of effect ``k``'s fingerprint (per unit of
+        strength), ``A^T A = S_d / n / step^2``: ``S_d`` the sample covariance of the per-seed
+        differences ``d_i = v(probe_i) - v(reference_i)`` (``ref_rows``: the reference runs'
+        rows).  The replicate-scatter entries (``strength_log_sd``: one value from all seeds, the
+        same in every row) add their sampling variance (``Layout.log_sd_variance``) of the probe set plus that
+        of the reference set (taken as independent: the probe's bond scatter is its own draw).
+        None below two seeds."""
         n = len(runs)
-        if EFFECTS[k].kind != "mean" or n < 2 or ref_rows is None:
+        if n < 2 or ref_rows is None:
             return None
-        d = layout.vectors(curveset(runs, self.punch_speed)) - ref_rows[:n]
+        cs = curveset(runs, self.punch_speed)
+        d = layout.vectors(cs) - ref_rows[:n]
         d = np.where(np.isfinite(d), d, 0.0)
-        return (d - d.mean(axis=0)) / (np.sqrt(n * (n - 1.0)) * self.probe_steps[k])
+        A = (d - d.mean(axis=0)) / (np.sqrt(n * (n - 1.0)) * self.probe_steps[k])
+        idx = np.flatnonzero(layout.observable == "strength_log_sd")
+        if idx.size:
+            ref = curveset(self.reference[:n], self.punch_speed)
+            var = layout.log_sd_variance(cs) + layout.log_sd_variance(ref)
+            D = np.zeros((idx.size, layout.n_obs))
+            D[np.arange(idx.size), idx] = np.sqrt(np.where(np.isfinite(var), var, 0.0)) / self.probe_steps[k]
+            A = np.vstack([A, D])
+        return A
 
     def fingerprint_noise(self, layout) -> dict:
         """``{effect: A or None}``, ``Cov(fingerprint) = A^T A`` (:meth:`_print_noise`)."""
@@ -141,7 +153,7 @@ class DEMModel:
         per entry, a segment's mean of them is steadier).  The base model's runs share one
         packing (common random numbers), so its prediction carries one packing's offset:
         this variance is part of the model's error.  For the replicate-scatter observable
-        (one value from all reference seeds) the variance of a log SD, 1 / (2 dof)."""
+        (one value from all reference seeds) the variance of a log SD (:func:`log_sd_variance`)."""
         out = np.zeros(layout.n_obs)
         if ref_rows is None:
             return out
@@ -153,7 +165,7 @@ class DEMModel:
             if sel.any():
                 out[sel] = float(np.mean(var[sel]))
         log_sd = (layout.observable == "strength_log_sd") & ~cols
-        out[log_sd] = 1.0 / (2.0 * max(len(self.reference) - 1, 1))
+        out[log_sd] = log_sd_variance(max(len(self.reference) - 1, 1))
         return out
 
     def base_mean(self, theta, layout) -> tuple[np.ndarray, np.ndarray]:

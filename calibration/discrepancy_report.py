@@ -72,14 +72,15 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
         per = [f"{s} {_f(b[s]['D'], '.2f')} -> {_f(a[s]['D'], '.2f')}" for s in b]
         lines.append("- DEM runs, held-out D per segment (before -> after): " + ", ".join(per))
     lines += ["", "| candidate | testable | identifiability | score | LR | p | strength | MDE | "
-              "noise-aware MDE | fingerprint snr |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+              "noise-aware MDE | bootstrap MDE | fingerprint snr |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for name, c in (verdict.get("candidates") or {}).items():
         st = c.get("strength") or {}
         lines.append(f"| {name} | {'yes' if c.get('testable') else 'no: ' + str(c.get('reason'))} | "
                      f"{_f(c.get('identifiability'), '.2f')} | {_f(c.get('score'))} | {_f(c.get('LR'))} | "
                      f"{_f(c.get('p_value'))} | {_f(st.get('value'))} | {_f(c.get('mde'))} | "
-                     f"{_f(c.get('mde_noise_aware'))} | {_f(c.get('fingerprint_snr'), '.2f')} |")  # fmt: skip
+                     f"{_f(c.get('mde_noise_aware'))} | {_f(c.get('mde_bootstrap'))} | "
+                     f"{_f(c.get('fingerprint_snr'), '.2f')} |")  # fmt: skip
     lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
     for seg, m in (verdict.get("discrepancy_map") or {}).items():
         lines.append(f"| {seg} | {_f(m.get('chi2_per_n'))} | {_f(m.get('bias'))} | {_f(m.get('p'))} |")

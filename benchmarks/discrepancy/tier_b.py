@@ -106,6 +106,7 @@ def main(argv=None) -> int:
     # the analysis estimated for it, plain and net of the fingerprint noise
     above = [r for r in inlib if _above(r, "mde")]
     above_na = [r for r in inlib if _above(r, "mde_noise_aware")]
+    above_bs = [r for r in inlib if _above(r, "mde_bootstrap")]
     wrong = [r for r in done if r["effect"] is not None and r["effect"] not in r["hidden"]]
     closures = [r["gap_closure"] for r in right if r["gap_closure"] is not None]
 
@@ -123,6 +124,11 @@ def main(argv=None) -> int:
         "accuracy_above_2x_mde": rate(above, lambda r: r["effect"] in r["hidden"]),
         "cells_above_2x_noise_aware_mde": len(above_na),
         "accuracy_above_2x_noise_aware_mde": rate(above_na, lambda r: r["effect"] in r["hidden"]),
+        "cells_above_1x_bootstrap_mde": len([r for r in inlib if _above(r, "mde_bootstrap", 1.0)]),
+        "detected_above_1x_bootstrap_mde": rate([r for r in inlib if _above(r, "mde_bootstrap", 1.0)],
+                                                lambda r: r["decision"] != "none"),
+        "cells_above_2x_bootstrap_mde": len(above_bs),
+        "accuracy_above_2x_bootstrap_mde": rate(above_bs, lambda r: r["effect"] in r["hidden"]),
         "wrong_name_rate_outside_library": rate(outlib, lambda r: r["effect"] is not None),
         "wrong_names": len(wrong),
         "median_gap_closure_named": statistics.median(closures) if closures else None,
@@ -132,13 +138,14 @@ def main(argv=None) -> int:
             for c in dict.fromkeys(r["cell"] for r in done)
         },  # fmt: skip
     }
-    print("\n| cell | noise | seed | decision | effect | strength | closure | MDE | noise-aware MDE | snr |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("\n| cell | noise | seed | decision | effect | strength | closure | MDE | noise-aware MDE | "
+          "bootstrap MDE | snr |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for r in rows:
-        st, md, mn, sn = (None if r.get(k) is None else round(r[k], 3)
-                          for k in ("strength", "mde", "mde_noise_aware", "snr"))  # fmt: skip
+        keys = ("strength", "mde", "mde_noise_aware", "mde_bootstrap", "snr")
+        st, md, mn, mb, sn = (None if r.get(k) is None else round(r[k], 3) for k in keys)
         print(f"| {r['cell']} | {r['noise']:g} | {r['seed']} | {r['decision']} | {r['effect'] or ''} | "
-              f"{st} | {r['gap_closure']} | {md} | {mn} | {sn} |")  # fmt: skip
+              f"{st} | {r['gap_closure']} | {md} | {mn} | {mb} | {sn} |")  # fmt: skip
     print(json.dumps(summary, indent=1))
     out = ROOT / args.out
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -153,12 +160,13 @@ def _hidden_mde(verdict: dict, effects: dict) -> dict:
     (name, value), = effects.items()
     c = (verdict.get("candidates") or {}).get(name) or {}
     return {"hidden_strength": value, "mde": c.get("mde"), "mde_noise_aware": c.get("mde_noise_aware"),
+            "mde_bootstrap": c.get("mde_bootstrap"),
             "snr": c.get("fingerprint_snr"), "testable": c.get("testable")}  # fmt: skip
 
 
-def _above(row: dict, key: str) -> bool:
+def _above(row: dict, key: str, factor: float = 2.0) -> bool:
     m = row.get(key)
-    return m is not None and row.get("hidden_strength") is not None and row["hidden_strength"] >= 2 * m
+    return m is not None and row.get("hidden_strength") is not None and row["hidden_strength"] >= factor * m
 
 
 if __name__ == "__main__":

@@ -36,6 +36,7 @@ class Null:
     scores: np.ndarray  # (B, K)
     max_score: np.ndarray  # (B,)
     max_lr: np.ndarray  # (B,)
+    fnorm: np.ndarray | None = None  # (B, K) |F_k| per probe step in each draw's whitening
 
     @staticmethod
     def pvalue(null: np.ndarray, observed: float) -> float:
@@ -99,6 +100,7 @@ def bootstrap_null(
     chi2 = np.empty(B)
     seg = np.empty((B, len(order)))
     sc = np.zeros((B, len(fps)))
+    fn = np.zeros((B, len(fps)))
     for b in range(B):
         rows = np.repeat(base.m[None, :], n_rep, axis=0)
         rows[:, est] += rng.standard_normal((n_rep, len(est))) @ C.T
@@ -124,8 +126,9 @@ def bootstrap_null(
             Q = projector_basis(J)
             F = G - Q @ (Q.T @ G)
             nf = np.linalg.norm(F, axis=0)
+            fn[b] = nf
             sc[b] = np.where(nf > 0, (F.T @ z) / np.where(nf > 0, nf, 1.0), 0.0)
     tsc = sc[:, testable] if testable.any() else np.zeros((B, 1))
     max_score = tsc.max(axis=1)
     max_lr = (np.maximum(tsc, 0.0) ** 2).max(axis=1)
-    return Null(chi2, seg, order, sc, max_score, max_lr)
+    return Null(chi2, seg, order, sc, max_score, max_lr, fn)

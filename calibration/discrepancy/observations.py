@@ -21,8 +21,9 @@ measured data, before any residual is seen.  Grid points are segment mid-points.
 within-replicate SD ``s`` (dof = tablets - replicates at the level, between-replicate shifts
 excluded; with one tablet per level and replicate, as in DEM runs, the SD across replicates),
 bias-corrected so that ``E[ln s] = ln sigma`` for Gaussian scatter; the same value is
-put in every replicate row, and its variance is the analytic ``1 / (2 dof)``
-(:attr:`Layout.fixed_variance`), not a replicate estimate.
+put in every replicate row, and its variance is the analytic ``psi'(dof / 2) / 4``
+(:func:`log_sd_variance`; about ``1 / (2 dof)`` for many dof, 1.6 times that at dof 2) in
+:attr:`Layout.fixed_variance`, not a replicate estimate.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.special import digamma
+from scipy.special import digamma, polygamma
 
 from calibration.measured import (
     _HEADER,
@@ -250,7 +251,7 @@ class Layout:
             _, dof = _strength_log_sd(layout, measured)
             sel = layout.observable == "strength_log_sd"
             with np.errstate(divide="ignore"):
-                layout.fixed_variance[sel] = np.where(dof > 0, 1.0 / (2.0 * np.maximum(dof, 1)), math.nan)
+                layout.fixed_variance[sel] = log_sd_variance(dof)
             if np.any(dof < 1):
                 raise ValueError(
                     "every strength level needs at least two tablets (in some replicate, or one in "
@@ -307,6 +308,11 @@ class Layout:
         """Mean over replicate rows ``(n_obs,)``."""
         return self.vectors(cs).mean(axis=0)
 
+    def log_sd_variance(self, cs: CurveSet) -> np.ndarray:
+        """Sampling variance [ln Pa^2] of each ``strength_log_sd`` entry of ``cs`` (level
+        order; :func:`log_sd_variance`)."""
+        return log_sd_variance(_strength_log_sd(self, cs)[1])
+
     def _assign(self, cs: CurveSet) -> tuple[np.ndarray, np.ndarray]:
         p, _, rep = cs.strength
         rel = np.abs(p[:, None] / self.level_pressure[None, :] - 1.0)
@@ -319,6 +325,14 @@ class Layout:
             )
         ids = np.unique(rep)
         return lev, np.searchsorted(ids, rep)
+
+
+def log_sd_variance(dof) -> np.ndarray:
+    """Variance of ``ln s`` for a sample SD ``s`` of Gaussian data with ``dof`` degrees of
+    freedom: ``ln s = ln sigma + ln(chi2_dof / dof) / 2``, so ``psi'(dof / 2) / 4`` exactly
+    (0.411 at dof 2, where ``1 / (2 dof)`` would say 0.25); NaN where ``dof < 1``."""
+    dof = np.asarray(dof, float)
+    return np.where(dof >= 1, polygamma(1, np.maximum(dof, 1.0) / 2.0) / 4.0, math.nan)
 
 
 def _strength_log_sd(layout: Layout, cs: CurveSet) -> tuple[np.ndarray, np.ndarray]:

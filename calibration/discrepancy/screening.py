@@ -12,7 +12,9 @@ in the candidate's units.
 
 Fingerprint noise: a model may give the covariance of its fingerprint estimates
 (``fingerprint_noise(layout) -> {name: A (r, n_obs)}``, ``Cov = A^T A`` per unit phi; the DEM
-model's comes from the seed-to-seed scatter of its probe-minus-reference runs).  Its whitened,
+model's comes from the seed-to-seed scatter of its probe-minus-reference runs and, on the
+replicate-scatter entries, from the sampling variance of the probe's and the reference's log
+SDs, so a variance-kind fingerprint has its noise too).  Its whitened,
 projected trace ``nu_k = |P_perp L^-1 A^T|_F^2`` is the part of ``|F_k|^2`` that noise gives on
 average, so ``snr_k = |F_k|^2 / nu_k`` says how much of a fingerprint is signal.  On data with
 the effect at phi the score's mean is ``phi (|F_k|^2 - nu_k) / |F_k|`` (the noise is independent
@@ -48,6 +50,7 @@ class Fingerprint:
     score: float = 0.0
     mde: float | None = None
     mde_noise_aware: float | None = None
+    mde_bootstrap: float | None = None
     noise: float = 0.0  # nu_k: expected |F_k|^2 from the fingerprint's own noise (0: none given)
 
     @property
@@ -148,6 +151,39 @@ def minimum_detectable(fps: list[Fingerprint], candidates, alpha: float = 0.05, 
         c = by[f.name]
         f.mde = one(float(np.linalg.norm(f.F)), c) if f.testable else None
         f.mde_noise_aware = one(f.signal_norm, c) if f.testable else None
+
+
+def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float = 0.05,
+                         power: float = 0.8) -> None:
+    """Set ``mde_bootstrap`` (candidate units) on each testable fingerprint: the strength at
+    which the max-score term of D0 (:func:`calibration.discrepancy.decision.detect`: above the
+    bootstrap ``1 - alpha/3`` quantile of ``max_k t_k*``) fires in a fraction ``power`` of the
+    bootstrap draws, each draw's score plus the effect's signal in that draw's whitening,
+    ``t_b + s |F_b|`` (``s = phi/probe``, or ``(phi/probe)^2`` for a variance effect), times
+    the fingerprint's signal share ``(|F|^2 - nu)/|F|^2`` where its noise is known.  The
+    Gaussian :func:`minimum_detectable` takes the scores as N(0, 1) at level ``alpha/K``; with a
+    covariance estimated from a few replicates the null scores are wider (a noisy whitening) and
+    this MDE is larger.  D0's two omnibus terms can fire first, so this is an upper bound on the
+    detection MDE; naming asks for more (rules a-d).  None where the fingerprint is noise only;
+    beyond the effect's range it is still given (1000 probe steps at most)."""
+    by = {c.name: c for c in candidates}
+    q = float(np.quantile(null.max_score, 1.0 - alpha / 3.0)) if len(null.max_score) else math.inf
+    for k, f in enumerate(fps):
+        f.mde_bootstrap = None
+        nf2 = float(f.F @ f.F)
+        if not f.testable or null.fnorm is None or nf2 <= 0:
+            continue
+        share = max(nf2 - f.noise, 0.0) / nf2
+        gain = null.fnorm[:, k] * share
+        t0 = null.scores[:, k]
+        lo, hi = 0.0, 1e3
+        if share <= 0 or np.mean(t0 + hi * gain > q) < power:
+            continue
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if np.mean(t0 + mid * gain > q) >= power else (mid, hi)
+        c = by[f.name]
+        f.mde_bootstrap = float(c.probe * (hi if c.kind == "mean" else np.sqrt(hi)))
 
 
 def segment_profile(fp: Fingerprint, segments: np.ndarray) -> dict:

@@ -40,6 +40,7 @@ from calibration.discrepancy.noise import (
 )
 from calibration.discrepancy.observations import LAYOUT_DEFAULTS, CurveSet, Layout, check_layout_config
 from calibration.discrepancy.screening import (
+    bootstrap_detectable,
     confusability,
     fingerprints,
     minimum_detectable,
@@ -173,6 +174,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         cfg["bootstrap"]["refit_steps"],
         pool,
     )
+    bootstrap_detectable(fps, model.candidates, null, dcfg["alpha"], dcfg["power"])
     segs = layout.segment[train]
     seg_obs = segment_stats(base.z, segs, null.segments)
     p_chi2 = Null.pvalue(null.chi2, base.chi2)
@@ -204,6 +206,7 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "reason": f.reason,
             "mde": _f(f.mde),
             "mde_noise_aware": _f(f.mde_noise_aware),
+            "mde_bootstrap": _f(f.mde_bootstrap),
             "units": by[f.name].units,
             "LR": None,
             "delta_bic": None,

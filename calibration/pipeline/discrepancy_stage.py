@@ -349,6 +349,8 @@ def verdict_dataset(verdicts: dict):
                       ("mde", "minimum detectable strength (in the effect's units)"),
                       ("mde_noise_aware", "minimum detectable strength net of the fingerprint noise "
                                           "(in the effect's units)"),
+                      ("mde_bootstrap", "strength at which D0's score term fires with the set power under "
+                                        "the bootstrap null (in the effect's units)"),
                       ("fingerprint_snr", "fingerprint signal/noise |F|^2 / nu")):  # fmt: skip
         data = _table(verdicts, cases, "candidates", cands, key)
         attrs = {"units": "1", "long_name": long}

@@ -210,7 +210,8 @@ def test_fingerprint_noise_is_the_seed_scatter_of_the_probe_differences():
     """Probe runs whose effect differs per seed (0.3 (1 + delta), delta = -0.5, 0, 0.5): on the
     transmission ratio d_k = -0.2 (1 + delta_k) per unit strength, so the fingerprint's variance
     there is var(d) / n = 0.04 * 0.25 / 3; where probe and reference share the packing exactly
-    (the loading curve), none."""
+    (the loading curve), none; on the replicate-scatter entries (one SD from all seeds each),
+    the sampling variance of two log SDs."""
     space = ParameterSpace.from_dict([{"name": "a", "low": 0.0, "high": 1.0, "units": "1", "scale": "linear",
                                        "target": "seed"}])  # fmt: skip
     U = np.linspace(0, 1, 7)[:, None]
@@ -227,8 +228,14 @@ def test_fingerprint_noise_is_the_seed_scatter_of_the_probe_differences():
     var = np.sum(noise["wall_friction"] ** 2, axis=0)
     ratio = layout.observable == "transmission_ratio"
     np.testing.assert_allclose(var[ratio], 0.04 * 0.25 / 3, rtol=1e-9)
-    assert np.max(np.abs(var[~ratio])) < 1e-20
-    assert np.max(np.abs(noise["rolling_resistance"])) < 1e-12  # the same effect at every seed
+    # the strength SD over the 3 seeds (dof 2) of the probe set and of the reference set, each
+    # ln s with variance psi'(1)/4 = pi^2/24, per unit strength (step 0.3)
+    log_sd = layout.observable == "strength_log_sd"
+    assert log_sd.sum() == 2
+    np.testing.assert_allclose(var[log_sd], 2 * np.pi**2 / 24 / 0.3**2, rtol=1e-9)
+    assert np.max(np.abs(var[~ratio & ~log_sd])) < 1e-20
+    same = np.sum(noise["rolling_resistance"] ** 2, axis=0)  # the same effect at every seed
+    assert np.max(np.abs(same[~log_sd])) < 1e-20
 
 
 def _gap(d):

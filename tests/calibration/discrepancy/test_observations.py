@@ -144,3 +144,22 @@ def test_interpolation_tolerates_a_slightly_shorter_run_and_no_more():
     assert _interp(x, y, grid, "r").tolist() == pytest.approx([0.1e6, 2.0 * 0.1276e6])
     with pytest.raises(ValueError, match=r"samples span \[0, 0.1276\] MPa, the layout grid needs"):
         _interp(x, y, np.array([0.05e6, 0.134e6]), "r")
+
+
+@pytest.mark.parametrize("dof", [2, 5, 20])
+def test_log_sd_variance_is_the_sampling_variance_of_the_bias_corrected_log_sd(dof):
+    """ln s of Gaussian samples (sigma 3, ``dof + 1`` values each, the layout's bias correction
+    applied): its variance over 200 000 samples is ``psi'(dof/2)/4`` within 2 % (standard
+    error 0.3-0.5 %), and its mean ln sigma within 0.01; the large-dof ``1 / (2 dof)`` is 39 %
+    low at dof 2, 18 % at 5."""
+    from scipy.special import digamma
+
+    from calibration.discrepancy.observations import log_sd_variance
+
+    x = np.random.default_rng(dof).normal(0.0, 3.0, (200_000, dof + 1))
+    ln_s = 0.5 * (np.log(x.var(axis=1, ddof=1)) - (digamma(dof / 2) - np.log(dof / 2)))
+    assert abs(ln_s.mean() - np.log(3.0)) < 0.01
+    np.testing.assert_allclose(ln_s.var(), log_sd_variance(dof), rtol=0.02)
+    if dof <= 5:
+        assert abs(ln_s.var() - 1 / (2 * dof)) > 0.15 * ln_s.var()
+    assert np.isnan(log_sd_variance(0)) and np.isnan(log_sd_variance(0.5))
