@@ -161,7 +161,10 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
     diameter (> 0; 0 uniform).  Breaks: bond breaks of the test, or where fewer than 3 bonds
     broke, the contacts and bonds lost between frames.
     F5: Jonckheere-Terpstra permutation test of hardness quad > triple > dual > spheroid and
-    Holm-corrected one-sided Welch tests of neighbours; agrees: p < alpha.
+    Holm-corrected one-sided Welch tests of neighbours; agrees: p < alpha; no: the data show
+    another order (the reverse trend, JT p < alpha, or a neighbour pair significantly the other
+    way round, Holm p < alpha); else inconclusive (a non-significant trend is no evidence
+    against the order).
     F6: TOST equivalence of the hardness of the four outer shapes, all pairs, margin
     ``equivalence_margin`` x pooled mean (set in the config before the runs); agrees: p < alpha.
     """
@@ -286,6 +289,9 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
     if all(len(g) for g in groups):
         jt = st.jonckheere_terpstra(groups, seed=0)
         pw = st.pairwise_one_sided(groups, order)
+        jt_rev = st.jonckheere_terpstra(groups[::-1], seed=0)
+        reversed_pairs = [r for r in st.pairwise_one_sided(groups[::-1], order[::-1]) if r["p_holm"] < alpha]
+        against = jt_rev["p"] < alpha or bool(reversed_pairs)
         means = ", ".join(f"{c} {np.mean(g) * 1e3:.3g}" for c, g in zip(order, groups, strict=True))
         rows.append(
             {
@@ -295,10 +301,12 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 "low": math.nan,
                 "high": math.nan,
                 "claim": " > ".join(order),
-                "agrees": "yes" if jt["p"] < alpha else "no",
+                "agrees": "yes" if jt["p"] < alpha else ("no" if against else "inconclusive"),
                 "n": sum(len(g) for g in groups),
                 "detail": f"mean hardness [mN]: {means}; J = {jt['J']:g} (null mean {jt['J_mean']:g}); "
-                + "; ".join(f"{r['pair']}: p_Holm {r['p_holm']:.3g}" for r in pw),
+                + "; ".join(f"{r['pair']}: p_Holm {r['p_holm']:.3g}" for r in pw)
+                + f"; reverse order: JT p {jt_rev['p']:.3g}"
+                + "".join(f"; {r['pair']}: p_Holm {r['p_holm']:.3g}" for r in reversed_pairs),
             }
         )
     shapes = settings["clusters"]["shapes"]

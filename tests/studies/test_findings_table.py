@@ -67,6 +67,19 @@ def test_verdicts_disagree_where_the_data_do():
     assert not math.isnan(by["F2"]["value"])
 
 
+def test_f5_without_a_trend_is_inconclusive_and_a_reversed_pair_is_no():
+    """Equal hardness (no trend either way): inconclusive, not 'no'; the study's order but for
+    one neighbour pair clearly the other way round (spheroid far above dual): 'no'."""
+    clusters = {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1}
+    flat = _table({"quad": 2, "triple": 2, "dual": 2, "spheroid": 2}, clusters)
+    f5 = next(r for k, r in flat.items() if k[0] == "F5")
+    assert f5["agrees"] == "inconclusive" and f5["value"] > 0.2
+    swapped = _table({"quad": 4, "triple": 3, "dual": 2, "spheroid": 6}, clusters)
+    f5 = next(r for k, r in swapped.items() if k[0] == "F5")
+    assert f5["agrees"] == "no", f5["detail"]
+    assert "spheroid > dual" in f5["detail"]
+
+
 def test_a_shape_with_one_run_makes_f6_inconclusive_and_says_why():
     """Equal hardness for all shapes but only one usable cylinder run: the all-pairs TOST cannot
     be done (p NaN), so F6 is inconclusive, not 'yes', and the detail names the shape."""
