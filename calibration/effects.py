@@ -57,24 +57,25 @@ class Effect:
     extra: dict = field(default_factory=dict)
 
 
-# Probe steps: rolling resistance and bond-strength scatter are probed at the tops of their
-# ranges.  Their response is not linear in the strength (tiny scale, 2026-12-20: the model's
-# response at 0.5 was 0.20 times its response at 0.2, at 0.8 0.77 times that at 0.4), so a
-# small step overstated the effect at larger strengths 5-12 fold and their MDEs were far too
-# optimistic; the secant to the top never overstates a saturating effect (README.md, Tier-B).
+# Probe steps.  Rolling resistance and bond-strength scatter respond non-linearly (tiny scale,
+# 2026-12-20: the model's response at 0.5 was 0.20 times its response at 0.2, at 0.8 0.77 times
+# that at 0.4), so their one-step MDEs are too optimistic at larger strengths.  Probing them at
+# the tops of their ranges made the tiny Tier-B MDEs honest with 6 probe seeds, but at the micro
+# scale with 3 seeds it named rolling resistance on 2 of 4 no-effect data sets (0 of 4 with
+# 0.2), so the defaults stay; a setup's ``probe:`` can set them (README.md, Tier-B).
 EFFECTS: dict[str, Effect] = {
     e.name: e
     for e in (
         Effect("wall_friction", "1", 0.8, 0.3, ("press.tooling.die_interactions.*.static_friction",),
                "particle-die wall sliding friction", separating=("transmission",)),
-        Effect("rolling_resistance", "1", 0.5, 0.5, ("species.*.interaction.rolling_friction",),
+        Effect("rolling_resistance", "1", 0.5, 0.2, ("species.*.interaction.rolling_friction",),
                "particle-particle rolling friction (constant torque)", separating=("loading_S1",)),
         Effect("adhesion", "J/m2", 2.0, 0.8, ("species.*.interaction.surface_energy",),
                "EEPA surface energy (adhesion growing with the plastic contact area)",
                separating=("unloading", "strength")),
         Effect("plasticity", "1", 0.9, 0.5, ("species.*.interaction.plasticity_ratio",),
                "EEPA plasticity ratio (off: elastic unloading)", separating=("unloading",)),
-        Effect("bond_strength_scatter", "1", 0.8, 0.8, ("particles.bonds.weibull_modulus",),
+        Effect("bond_strength_scatter", "1", 0.8, 0.4, ("particles.bonds.weibull_modulus",),
                "coefficient of variation of the critical bond stresses (Weibull)",
                separating=("strength_scatter",), kind="variance"),
         Effect("rate", "s", 0.0, 0.0, (), "strain-rate dependence of the contact forces",
