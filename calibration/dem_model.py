@@ -124,8 +124,8 @@ class DEMModel:
         strength), ``A^T A = S_d / n / step^2``: ``S_d`` the sample covariance of the per-seed
         differences ``d_i = v(probe_i) - v(reference_i)`` (``ref_rows``: the reference runs'
         rows).  The replicate-scatter entries (``strength_log_sd``: one value from all seeds, the
-        same in every row) add their sampling variance (``Layout.log_sd_variance``) of the probe set plus that
-        of the reference set (taken as independent: the probe's bond scatter is its own draw).
+        same in every row) add the sampling variances (``Layout.log_sd_variance``) of the probe
+        set and of the reference set (taken as independent: the probe's scatter is its own draw).
         None below two seeds."""
         n = len(runs)
         if n < 2 or ref_rows is None:

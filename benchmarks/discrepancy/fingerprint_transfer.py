@@ -104,9 +104,8 @@ def main(argv=None) -> int:
         ref = [load_curves(work / "model" / "probe" / f"ref_s{k}.nc") for k in seeds]
         lo = [load_curves(work / "model" / "probe" / f"{name}_s{k}.nc") for k in seeds]
         hi = [load_curves(work / "linearity" / name / "probe" / f"{name}_s{k}.nc") for k in seeds]
-        lay = next(iter(layouts.values()), None) or Layout.from_measured(
-            read_curveset(work / "data" / f"none_{tag}_s{args.seeds[0]}"), cfg["layout"])  # fmt: skip
         none = read_curveset(work / "data" / f"none_{tag}_s{args.seeds[0]}")
+        lay = layouts.get(args.seeds[0]) or Layout.from_measured(none, cfg["layout"])
         var = lay.vectors(none).var(0, ddof=1) / 3.0
         fixed = ~np.isnan(lay.fixed_variance)
         var[fixed] = lay.fixed_variance[fixed]

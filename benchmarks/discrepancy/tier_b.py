@@ -107,6 +107,7 @@ def main(argv=None) -> int:
     above = [r for r in inlib if _above(r, "mde")]
     above_na = [r for r in inlib if _above(r, "mde_noise_aware")]
     above_bs = [r for r in inlib if _above(r, "mde_bootstrap")]
+    above_bs1 = [r for r in inlib if _above(r, "mde_bootstrap", 1.0)]
     wrong = [r for r in done if r["effect"] is not None and r["effect"] not in r["hidden"]]
     closures = [r["gap_closure"] for r in right if r["gap_closure"] is not None]
 
@@ -124,9 +125,8 @@ def main(argv=None) -> int:
         "accuracy_above_2x_mde": rate(above, lambda r: r["effect"] in r["hidden"]),
         "cells_above_2x_noise_aware_mde": len(above_na),
         "accuracy_above_2x_noise_aware_mde": rate(above_na, lambda r: r["effect"] in r["hidden"]),
-        "cells_above_1x_bootstrap_mde": len([r for r in inlib if _above(r, "mde_bootstrap", 1.0)]),
-        "detected_above_1x_bootstrap_mde": rate([r for r in inlib if _above(r, "mde_bootstrap", 1.0)],
-                                                lambda r: r["decision"] != "none"),
+        "cells_above_1x_bootstrap_mde": len(above_bs1),
+        "detected_above_1x_bootstrap_mde": rate(above_bs1, lambda r: r["decision"] != "none"),
         "cells_above_2x_bootstrap_mde": len(above_bs),
         "accuracy_above_2x_bootstrap_mde": rate(above_bs, lambda r: r["effect"] in r["hidden"]),
         "wrong_name_rate_outside_library": rate(outlib, lambda r: r["effect"] is not None),

@@ -250,8 +250,7 @@ class Layout:
         if measured.strength is not None:
             _, dof = _strength_log_sd(layout, measured)
             sel = layout.observable == "strength_log_sd"
-            with np.errstate(divide="ignore"):
-                layout.fixed_variance[sel] = log_sd_variance(dof)
+            layout.fixed_variance[sel] = log_sd_variance(dof)
             if np.any(dof < 1):
                 raise ValueError(
                     "every strength level needs at least two tablets (in some replicate, or one in "

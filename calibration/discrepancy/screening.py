@@ -173,17 +173,16 @@ def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float 
         nf2 = float(f.F @ f.F)
         if not f.testable or null.fnorm is None or nf2 <= 0:
             continue
-        share = max(nf2 - f.noise, 0.0) / nf2
-        gain = null.fnorm[:, k] * share
+        gain = null.fnorm[:, k] * max(nf2 - f.noise, 0.0) / nf2
         t0 = null.scores[:, k]
-        lo, hi = 0.0, 1e3
-        if share <= 0 or np.mean(t0 + hi * gain > q) < power:
+        # draw b fires once s > r_b = (q - t0_b) / gain_b; the power point is an order statistic
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(gain > 0, (q - t0) / gain, np.where(t0 > q, -np.inf, np.inf))
+        s = max(float(np.sort(r)[math.ceil(power * len(r)) - 1]), 0.0)
+        if not s <= 1e3:
             continue
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (lo, mid) if np.mean(t0 + mid * gain > q) >= power else (mid, hi)
         c = by[f.name]
-        f.mde_bootstrap = float(c.probe * (hi if c.kind == "mean" else np.sqrt(hi)))
+        f.mde_bootstrap = float(c.probe * (s if c.kind == "mean" else np.sqrt(s)))
 
 
 def segment_profile(fp: Fingerprint, segments: np.ndarray) -> dict:
