@@ -7,10 +7,14 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
   noise term for the DEM scatter) of the layout vector of each base-model design run, over
   theta in the unit cube; entries a single run cannot give (the replicate-scatter observable)
   come from the reference runs at theta0 and do not depend on theta;
-- each candidate effect k as a linear fingerprint at theta0:
-  m_k(theta, phi) = m0(theta) + phi / probe_k * (v(probe runs) - v(reference runs)), the two
+- each candidate effect k as its response at theta0, measured at the probe levels
+  l_1 < l_2 < ... (one by default) as D_j = v(probe runs at l_j) - v(reference runs), the two
   sets of runs sharing their packing seeds (common random numbers), so the difference is the
-  effect's and not the packing's;
+  effect's and not the packing's: m_k(theta, phi) = m0(theta) + r_k(phi), r_k linear on
+  [0, l_1] (``phi / l_1 D_1``; quadratic ``(phi / l_1)^2 D_1`` for a variance effect, whose
+  signal has zero slope at 0, and with one level quadratic beyond it too), then linear between
+  the levels and beyond the last with the last segment's slope (the measured responses are not
+  linear: rolling resistance at 0.5 gave 0.20 times its response at 0.2);
 - the model covariance (diagonal here; correlated in the total as the measured noise is,
   :func:`calibration.discrepancy.noise.model_part`): the surrogate's latent variance plus
   Sigma_DEM, the packing-seed variance of one run from the reference runs (the design runs share
@@ -56,10 +60,13 @@ class DEMModel:
     probe_steps : ``{effect: step}``
     unprobed : ``{effect: (the effect it needs, why)}``: candidates without probe runs, listed as
         untestable (they require a layout feature no data carry)
+    levels : ``{effect: [(level, [run_curves dicts]), ...]}``: more probe levels above the
+        step (ascending), item K of each sharing the packing of ``reference[K]``
     """
 
     def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
-                 punch_speed=None, seed: int = 0, unprobed: dict | None = None):  # fmt: skip
+                 punch_speed=None, seed: int = 0, unprobed: dict | None = None,
+                 levels: dict | None = None):  # fmt: skip
         self.space = space
         keep = [i for i, r in enumerate(design_runs) if r is not None]
         if len(keep) < space.dim + 2:
@@ -70,6 +77,15 @@ class DEMModel:
         self.reference = list(reference)
         self.probes = {k: list(v) for k, v in probes.items()}
         self.probe_steps = dict(probe_steps)
+        self.levels = {k: sorted(((float(lv), list(r)) for lv, r in v), key=lambda t: t[0])
+                       for k, v in (levels or {}).items() if k in self.probes}  # fmt: skip
+        for k, v in self.levels.items():
+            lv = [self.probe_steps[k]] + [t[0] for t in v]
+            if any(b <= a for a, b in zip(lv, lv[1:], strict=False)):
+                raise ValueError(f"probe levels of {k} must rise from the step {lv[0]}: {lv}")
+        #: ``{effect: (l_1, l_2, ...)}``: where the response has knots (screening.response_curve)
+        self.probe_levels = {k: (self.probe_steps[k], *(t[0] for t in self.levels.get(k, ())))
+                             for k in self.probes}  # fmt: skip
         self.theta_ref = np.asarray(theta_ref, float)
         self.punch_speed = punch_speed
         self.seed = int(seed)
@@ -87,6 +103,7 @@ class DEMModel:
                                              requires=(f"{needs}_in_model",), kind=e.kind,
                                              description=e.description, experiment=why))  # fmt: skip
         self._cache: dict[int, dict] = {}
+        self._last_base: tuple | None = None  # (layout id, theta bytes, (m0, var)): predict at one theta
 
     def physical(self, theta_unit) -> dict[str, float]:
         """``{parameter: value}`` in its units at unit-cube ``theta_unit``."""
@@ -106,7 +123,7 @@ class DEMModel:
         ref_rows = None
         if len(self.reference) > 1:
             ref_rows = layout.vectors(curveset(self.reference, self.punch_speed))
-        prints, print_noise = {}, {}
+        prints, print_noise, knots = {}, {}, {}
         for k, runs in self.probes.items():
             n = len(runs)
             base = layout.mean_vector(curveset(self.reference[:n], self.punch_speed))
@@ -114,8 +131,14 @@ class DEMModel:
             d = (probe - base) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
             print_noise[k] = self._print_noise(layout, k, runs, ref_rows)
+            knots[k] = [(self.probe_steps[k], prints[k] * self.probe_steps[k])]
+            for lv, more in self.levels.get(k, ()):
+                D = layout.mean_vector(curveset(more, self.punch_speed)) - layout.mean_vector(
+                    curveset(self.reference[: len(more)], self.punch_speed))
+                knots[k].append((lv, np.where(np.isfinite(D), D, 0.0)))
         parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints, "ref_rows": ref_rows,
-                 "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows)}
+                 "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows),
+                 "knots": knots}
         self._cache[key] = parts
         return parts
 
@@ -171,11 +194,17 @@ class DEMModel:
     def base_mean(self, theta, layout) -> tuple[np.ndarray, np.ndarray]:
         """``(m0 (n_obs,), latent variance (n_obs,))`` of the base model at unit-cube ``theta``."""
         parts = self._parts(layout)
+        theta = np.asarray(theta, float)
+        key = (id(layout), theta.tobytes())
+        if self._last_base is not None and self._last_base[0] == key:
+            m, var = self._last_base[1]
+            return m.copy(), var.copy()
         m = parts["ref"].copy()
         var = np.zeros(layout.n_obs)
-        mu, sd = parts["surrogate"].predict(np.asarray(theta, float)[None, :], return_std=True)
+        mu, sd = parts["surrogate"].predict(theta[None, :], return_std=True)
         m[parts["gp_cols"]] = mu[0]
         var[parts["gp_cols"]] = np.asarray(sd)[0] ** 2
+        self._last_base = (key, (m.copy(), var.copy()))
         return m, var
 
     def predict(self, theta, phi: dict, layout) -> np.ndarray:
@@ -183,8 +212,20 @@ class DEMModel:
         m, _ = self.base_mean(theta, layout)
         for k, v in (phi or {}).items():
             if v and k in parts["prints"]:
-                m = m + float(v) * parts["prints"][k]
+                m = m + self._response(parts, k, float(v))
         return m
+
+    def _response(self, parts, k: str, v: float) -> np.ndarray:
+        """r_k(v) (module docstring): the effect's response at strength ``v`` from its knots."""
+        knots = parts["knots"][k]
+        l1, D1 = knots[0]
+        if EFFECTS[k].kind == "variance" and (v <= l1 or len(knots) == 1):
+            return (v / l1) ** 2 * D1
+        if v <= l1 or len(knots) == 1:
+            return v * parts["prints"][k]
+        j = min(int(np.searchsorted([lv for lv, _ in knots], v)), len(knots) - 1)  # segment [l_j, l_j+1]
+        (la, Da), (lb, Db) = knots[j - 1], knots[j]
+        return Da + (v - la) / (lb - la) * (Db - Da)
 
     def scatter_rows(self, layout) -> np.ndarray | None:
         """The layout vectors ``(n_seeds, n_obs)`` of the reference runs (one packing seed

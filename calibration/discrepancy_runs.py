@@ -15,6 +15,9 @@ ones asked for, theta, and a seed:
 - ``probe/<effect>_sK``: the same with one effect at its probe step: the effect's fingerprint
   by common random numbers (the same packing as ``ref_sK``, so the difference is the effect
   and not the packing); a ``variance`` effect gets every seed, a ``mean`` effect the first;
+  ``probe: {effect: [step, level_2, ...]}`` adds ``probe/<effect>_L<j>_sK`` at the higher
+  levels (same seeds), the knots of a response that is not linear in the strength
+  (:class:`calibration.dem_model.DEMModel`);
 - ``confirm/sK``: the final model (theta, the named effect's strength) at the reference seeds,
   to confirm the claim with the real DEM and not only the linearised model.
 """
@@ -35,7 +38,8 @@ from .effects import EFFECTS, effect_values, off_values
 from .parameters import ParameterSpace
 from .run_curves import run_curves
 
-__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "probe_names", "run_point"]
+__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "parse_probe_level", "probe_names",
+           "run_point"]
 
 _DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
              "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
@@ -50,7 +54,8 @@ def _fail(where: str, key: str, why: str) -> ValueError:
 class DiscrepancySetup:
     """The model side of the discrepancy workflow (module docstring).  ``overrides`` are
     run-config paths (:func:`calibration.pipeline.dem_stage.apply_overrides`); ``probe``
-    overrides the effects' default probe steps (:data:`calibration.effects.EFFECTS`)."""
+    overrides the effects' default probe steps (:data:`calibration.effects.EFFECTS`): a value,
+    or a rising list of levels (the first is the step)."""
 
     template: Path
     space: ParameterSpace
@@ -100,9 +105,13 @@ class DiscrepancySetup:
                 raise _fail(where, "effects", f"has '{name}', not an effect with a switch (known: {ok})")
         for name, step in (vals["probe"] or {}).items():
             e = EFFECTS.get(name)
-            if e is None or not (0.0 < float(step) <= e.upper):
-                rng = f"(0, {e.upper}] {e.units}" if e else "a known effect"
-                raise _fail(where, f"probe.{name}", f"must be in {rng}, got {step!r}")
+            lv = step if isinstance(step, list | tuple) else [step]
+            ok = e is not None and 1 <= len(lv) <= 4 and all(isinstance(v, int | float) for v in lv)
+            if not ok or not all(0.0 < float(v) <= e.upper for v in lv) or any(
+                    float(b) <= float(a) for a, b in zip(lv, lv[1:], strict=False)):  # fmt: skip
+                rng = (f"in (0, {e.upper}] {e.units}, or a rising list of 1-4 such levels" if e
+                       else "a known effect")  # fmt: skip
+                raise _fail(where, f"probe.{name}", f"must be {rng}, got {step!r}")
         ps = vals["probe_seeds"]
         if ps is not None and (not isinstance(ps, int) or not 1 <= ps <= vals["reference_seeds"]):
             raise _fail(where, "probe_seeds", f"must be an integer in [1, reference_seeds = "
@@ -118,8 +127,13 @@ class DiscrepancySetup:
                    effects=tuple(vals["effects"]), probe=dict(vals["probe"] or {}), threads=vals["threads"],
                    probe_at=vals["probe_at"], probe_seeds=ps)  # fmt: skip
 
+    def probe_levels(self, name: str) -> tuple[float, ...]:
+        """The probe levels of effect ``name`` (rising; the first is its step)."""
+        v = self.probe.get(name, EFFECTS[name].probe)
+        return tuple(float(x) for x in (v if isinstance(v, list | tuple) else [v]))
+
     def probe_step(self, name: str) -> float:
-        return float(self.probe.get(name, EFFECTS[name].probe))
+        return self.probe_levels(name)[0]
 
     def design_unit(self) -> np.ndarray:
         """The design points (n_design, d) in the unit cube (maximin optimal LHS)."""
@@ -146,23 +160,36 @@ NEEDS = {"adhesion": ("plasticity", "the EEPA surface energy acts only on plasti
 def probe_names(setup: DiscrepancySetup) -> list[str]:
     """Names of the runs at theta0: ``ref_sK`` for every reference seed, and per effect
     ``<effect>_sK`` for the first ``probe_seeds`` seeds (mean effects) or every seed (variance
-    effects); none for the effects of :data:`NEEDS`."""
+    effects), and ``<effect>_L<j>_sK`` at its higher probe levels j = 2, 3, ...; none for the
+    effects of :data:`NEEDS`."""
     seeds = range(1, setup.reference_seeds + 1)
     n_mean = setup.probe_seeds or setup.reference_seeds
     names = [f"ref_s{k}" for k in seeds]
     for e in setup.effects:
         if e in NEEDS:
             continue
-        names += [f"{e}_s{k}" for k in (seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1))]
+        ks = seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
+        for j in range(1, len(setup.probe_levels(e)) + 1):
+            names += [f"{e}_s{k}" if j == 1 else f"{e}_L{j}_s{k}" for k in ks]
     return names
+
+
+def parse_probe_level(name: str) -> tuple[str | None, int, int]:
+    """``"ref_s2"`` -> ``(None, 1, 2)``, ``"wall_friction_s1"`` -> ``("wall_friction", 1, 1)``,
+    ``"rolling_resistance_L2_s3"`` -> ``("rolling_resistance", 2, 3)``: (effect, level, seed)."""
+    stem, _, k = name.rpartition("_s")
+    if not k.isdigit():
+        raise ValueError(f"not a probe run name: {name!r}")
+    head, _, j = stem.rpartition("_L")
+    if head and j.isdigit() and int(j) >= 2:
+        return head, int(j), int(k)
+    return (None if stem == "ref" else stem), 1, int(k)
 
 
 def parse_probe(name: str) -> tuple[str | None, int]:
     """``"ref_s2"`` -> ``(None, 2)``, ``"wall_friction_s1"`` -> ``("wall_friction", 1)``."""
-    stem, _, k = name.rpartition("_s")
-    if not k.isdigit():
-        raise ValueError(f"not a probe run name: {name!r}")
-    return (None if stem == "ref" else stem), int(k)
+    effect, _, k = parse_probe_level(name)
+    return effect, k
 
 
 def run_point(setup: DiscrepancySetup, out: Path, theta_unit, effects: dict[str, float], seed: int,

@@ -8,7 +8,14 @@ required layout feature missing (e.g. ``S6`` for wall friction, ``multi_speed`` 
 signal at all, or a fingerprint not resolved from its own noise.  MDE: the strength whose
 orthogonal signal ``|F_k| phi`` (mean kind) or ``|F_k| probe (phi / probe)^2`` (variance kind,
 quadratic near 0) reaches ``z_{1 - alpha/K} + z_{power}``, K the number of testable candidates;
-in the candidate's units.
+in the candidate's units.  Along the curve: the models' responses are not linear in phi (the DEM
+model's rolling resistance at 0.5 gave 0.20 times its response at 0.2), so each fingerprint
+carries ``g(phi)``, the expected score along ``F_k`` at strength phi in units of its value at
+the probe, from the model's own prediction on a grid over ``[0, upper]`` (:func:`response_curve`);
+every MDE is the smallest phi where ``g`` reaches the needed signal (:func:`strength_at`),
+beyond ``upper`` by the kind's law from ``g(upper)`` (linear, or quadratic for a variance
+effect), and None where ``g(upper) <= 0`` (no strength is detectable).  A linear response gives
+the closed forms above.
 
 Fingerprint noise: a model may give the covariance of its fingerprint estimates
 (``fingerprint_noise(layout) -> {name: A (r, n_obs)}``, ``Cov = A^T A`` per unit phi; the DEM
@@ -52,6 +59,7 @@ class Fingerprint:
     mde_noise_aware: float | None = None
     mde_bootstrap: float | None = None
     noise: float = 0.0  # nu_k: expected |F_k|^2 from the fingerprint's own noise (0: none given)
+    curve: tuple | None = None  # (phi (m,), g (m,)): response_curve; None: the kind's law
 
     @property
     def snr(self) -> float | None:
@@ -116,8 +124,51 @@ def fingerprints(
             )
         else:
             testable, reason = True, ""
-        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason, noise=nu))
+        curve = response_curve(problem, theta, phi, m0, Q, c, F) if testable else None
+        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason, noise=nu, curve=curve))
     return out
+
+
+def response_curve(problem: Problem, theta, phi: dict, m0: np.ndarray, Q: np.ndarray, c, F: np.ndarray,
+                   n: int = 128) -> tuple | None:  # fmt: skip
+    """``(phi (m,), g (m,))``: ``g = F^T P_perp L^-1 (m(phi) - m0) / (|F|^2 probe)``, the expected
+    score along ``F`` at strength phi in units of its value at the probe (``g(probe) = 1``), on
+    ``n + 1`` even steps over ``[0, upper]`` plus the probe and the model's probe levels
+    (``probe_levels``, where the DEM model's piecewise response has its knots).  None when
+    ``|F| = 0``."""
+    nf2 = float(F @ F)
+    if nf2 <= 0:
+        return None
+    knots = getattr(problem.packing.model, "probe_levels", {}).get(c.name, ())
+    grid = np.unique(np.concatenate([np.linspace(0.0, c.upper, n + 1), [c.probe], np.asarray(knots, float)]))
+    grid = grid[(grid >= 0) & (grid <= c.upper)]
+    g = np.zeros(grid.size)
+    for i, v in enumerate(grid):
+        if v > 0:
+            raw = np.asarray(problem.packing.model.predict(theta, {**phi, c.name: float(v)}, problem.layout),
+                             float) - m0  # fmt: skip
+            g[i] = float(F @ perp(Q, problem.white(raw))) / (nf2 * c.probe)
+    return grid, g
+
+
+def strength_at(f: Fingerprint, c, s: float) -> float | None:
+    """The smallest strength (candidate units) whose expected score along ``F`` is ``s`` times
+    its value at the probe: on ``f.curve`` (linear between its grid points), beyond ``upper``
+    by the kind's law from the curve's last point; without a curve by the law alone
+    (``probe s``, or ``probe sqrt(s)`` for a variance effect).  None when no strength reaches it."""
+    if s <= 0:
+        return 0.0
+    if f.curve is None:
+        return float(c.probe * (s if c.kind == "mean" else np.sqrt(s)))
+    grid, g = f.curve
+    hit = np.flatnonzero(g >= s)
+    if hit.size:
+        i = int(hit[0])
+        return float(grid[i - 1] + (s - g[i - 1]) / (g[i] - g[i - 1]) * (grid[i] - grid[i - 1]))
+    if g[-1] <= 0:
+        return None
+    r = s / g[-1]
+    return float(grid[-1] * (r if c.kind == "mean" else np.sqrt(r)))
 
 
 def scores(fps: list[Fingerprint], z: np.ndarray) -> np.ndarray:
@@ -140,17 +191,14 @@ def minimum_detectable(fps: list[Fingerprint], candidates, alpha: float = 0.05, 
     by = {c.name: c for c in candidates}
     k = max(1, sum(f.testable for f in fps))
     need = float(norm.ppf(1.0 - alpha / k) + norm.ppf(power))
-    def one(nf, c):
-        if nf <= 0:
-            return None
-        if c.kind == "mean":
-            return need / nf
-        return c.probe * float(np.sqrt(need / (nf * c.probe)))  # signal |F| probe (phi/probe)^2
+
+    def one(f, nf, c):  # the signal at phi is nf probe g(phi)
+        return strength_at(f, c, need / (nf * c.probe)) if nf > 0 else None
 
     for f in fps:
         c = by[f.name]
-        f.mde = one(float(np.linalg.norm(f.F)), c) if f.testable else None
-        f.mde_noise_aware = one(f.signal_norm, c) if f.testable else None
+        f.mde = one(f, float(np.linalg.norm(f.F)), c) if f.testable else None
+        f.mde_noise_aware = one(f, f.signal_norm, c) if f.testable else None
 
 
 def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float = 0.05,
@@ -159,7 +207,8 @@ def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float 
     which the max-score term of D0 (:func:`calibration.discrepancy.decision.detect`: above the
     bootstrap ``1 - alpha/3`` quantile of ``max_k t_k*``) fires in a fraction ``power`` of the
     bootstrap draws, each draw's score plus the effect's signal in that draw's whitening,
-    ``t_b + s |F_b|`` (``s = phi/probe``, or ``(phi/probe)^2`` for a variance effect), times
+    ``t_b + s |F_b|`` (``s = g(phi)``, :func:`strength_at`; ``phi/probe`` for a linear mean
+    effect, ``(phi/probe)^2`` for a quadratic variance effect), times
     the fingerprint's signal share ``(|F|^2 - nu)/|F|^2`` where its noise is known.  The
     Gaussian :func:`minimum_detectable` takes the scores as N(0, 1) at level ``alpha/K``; with a
     covariance estimated from a few replicates the null scores are wider (a noisy whitening) and
@@ -181,8 +230,7 @@ def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float 
         s = max(float(np.sort(r)[math.ceil(power * len(r)) - 1]), 0.0)
         if not s <= 1e3:
             continue
-        c = by[f.name]
-        f.mde_bootstrap = float(c.probe * (s if c.kind == "mean" else np.sqrt(s)))
+        f.mde_bootstrap = strength_at(f, by[f.name], s)
 
 
 def segment_profile(fp: Fingerprint, segments: np.ndarray) -> dict:

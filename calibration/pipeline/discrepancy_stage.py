@@ -32,7 +32,7 @@ from calibration.discrepancy_runs import (
     NEEDS,
     DiscrepancySetup,
     load_curves,
-    parse_probe,
+    parse_probe_level,
     probe_names,
     run_point,
 )
@@ -98,7 +98,7 @@ def _measured(measured_dir):
 
 
 def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None,
-                unprobed=None):  # fmt: skip
+                unprobed=None, levels=None):  # fmt: skip
     from calibration.dem_model import DEMModel
 
     U, runs = _design_curves(setup, design_out)
@@ -107,7 +107,7 @@ def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=
     steps = {k: setup.probe_step(k) for k in (probes or {})}
     theta_ref = np.full(setup.space.dim, 0.5) if theta_ref is None else theta_ref
     return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed,
-                    unprobed=unprobed)  # fmt: skip
+                    unprobed=unprobed, levels=levels)  # fmt: skip
 
 
 def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
@@ -153,8 +153,8 @@ def probe_theta(setup: DiscrepancySetup, out: Path) -> np.ndarray:
 def probe_point(setup: DiscrepancySetup, out: Path, name: str, log=None) -> dict:
     """Reference or probe run ``name`` at :func:`probe_theta` into ``out/probe/``."""
     theta = probe_theta(setup, out)
-    effect, k = parse_probe(name)
-    effects = {} if effect is None else {effect: setup.probe_step(effect)}
+    effect, j, k = parse_probe_level(name)
+    effects = {} if effect is None else {effect: setup.probe_levels(effect)[j - 1]}
     return run_point(setup, Path(out) / "probe" / f"{name}.nc", theta, effects, setup.seed + k, log=log)
 
 
@@ -171,7 +171,7 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
     reference = [curves[f"ref_s{k}"] for k in k_ref]
     if any(r is None for r in reference):
         raise RuntimeError(f"{out}: a reference run at theta0 stopped early; see probe/ref_s*.json")
-    probes = {}
+    probes, levels = {}, {}
     n_mean = setup.probe_seeds or setup.reference_seeds
     for e in setup.effects:
         if e in NEEDS:
@@ -180,8 +180,12 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
         runs = [curves[f"{e}_s{k}"] for k in ks]
         if all(r is not None for r in runs):
             probes[e] = runs
+            more = [(lv, [curves[f"{e}_L{j}_s{k}"] for k in ks])
+                    for j, lv in enumerate(setup.probe_levels(e)[1:], start=2)]  # fmt: skip
+            # a level whose run stopped early is left out (its knot is dropped, the curve stays)
+            levels[e] = [(lv, rs) for lv, rs in more if all(r is not None for r in rs)]
     unprobed = {e: NEEDS[e] for e in setup.effects if e in NEEDS}
-    return _base_model(setup, design_out, reference, probes, theta, punch_speed, unprobed)
+    return _base_model(setup, design_out, reference, probes, theta, punch_speed, unprobed, levels)
 
 
 def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:

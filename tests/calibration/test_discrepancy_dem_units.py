@@ -266,3 +266,108 @@ def test_summary_section_shows_each_case_from_the_dataset():
     assert "| none | - | - | 0.9 -> 0.9 | n/a -> n/a | n/a |" in rows["clean"]
     assert "| hidden | rate | no | n/a | n/a | n/a | n/a |" in text
     assert all(f"(discrepancy/hidden/{f}.png)" in text for f in FIGURES)
+
+
+def _space():
+    return ParameterSpace.from_dict([{"name": "a", "low": 0.0, "high": 1.0, "units": "1", "scale": "linear",
+                                      "target": "seed"}])  # fmt: skip
+
+
+def _two_level_model():
+    """Rolling resistance probed at 0.2 and 0.5 whose transmission-ratio response is -0.2 x
+    0.3 at 0.2 and -0.2 x 0.1 at 0.5 (rises, then falls back: not linear in the strength);
+    bond-strength scatter (a variance effect) at its single step 0.4 with -0.2 x 0.3."""
+    U = np.linspace(0, 1, 7)[:, None]
+    design = [_curves(u, 0.0, 0) for u in U[:, 0]]
+    seeds = (-1, 0, 1)
+    refs = [_curves(0.5, 0.0, k) for k in seeds]
+    probes = {"rolling_resistance": [_curves(0.5, 0.3, k) for k in seeds],
+              "bond_strength_scatter": [_curves(0.5, 0.3, k) for k in seeds]}  # fmt: skip
+    levels = {"rolling_resistance": [(0.5, [_curves(0.5, 0.1, k) for k in seeds])]}
+    steps = {"rolling_resistance": 0.2, "bond_strength_scatter": 0.4}
+    model = DEMModel(_space(), U, design, refs, probes, steps, np.array([0.5]), levels=levels)
+    cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
+    layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in seeds]), cfg)
+    return model, layout
+
+
+@pytest.mark.parametrize(("phi", "shift"), [
+    (0.1, -0.2 * 0.3 * 0.5),                          # on [0, l1]: linear from 0
+    (0.2, -0.2 * 0.3),                                # the first knot
+    (0.35, -0.2 * (0.3 + 0.5 * (0.1 - 0.3))),         # halfway between the knots
+    (0.5, -0.2 * 0.1),                                # the second knot
+    (0.6, -0.2 * (0.1 + (0.1 / 0.3) * (0.1 - 0.3))),  # beyond: the last segment's slope
+])  # fmt: skip
+def test_dem_model_response_is_piecewise_linear_through_the_probe_levels(phi, shift):
+    model, layout = _two_level_model()
+    assert model.probe_levels["rolling_resistance"] == (0.2, 0.5)
+    th = np.array([0.4])
+    ratio = layout.observable == "transmission_ratio"
+    d = model.predict(th, {"rolling_resistance": phi}, layout) - model.predict(th, {}, layout)
+    np.testing.assert_allclose(d[ratio], shift, atol=1e-12)
+    assert np.max(np.abs(d[~ratio])) < 1e-12  # the constructed effect moves only the ratio
+
+
+@pytest.mark.parametrize("phi", [0.1, 0.4, 0.8])
+def test_variance_effect_response_is_quadratic_in_the_strength(phi):
+    """A variance effect's signal has zero slope at 0: (phi / step)^2 times its probe response."""
+    model, layout = _two_level_model()
+    th = np.array([0.4])
+    ratio = layout.observable == "transmission_ratio"
+    d = model.predict(th, {"bond_strength_scatter": phi}, layout) - model.predict(th, {}, layout)
+    np.testing.assert_allclose(d[ratio], -0.2 * 0.3 * (phi / 0.4) ** 2, atol=1e-12)
+
+
+def test_probe_levels_are_validated_named_and_parsed():
+    from calibration.discrepancy_runs import parse_probe_level
+
+    s = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 2,
+                                    "effects": ["rolling_resistance"],
+                                    "probe": {"rolling_resistance": [0.2, 0.5]}})  # fmt: skip
+    assert s.probe_levels("rolling_resistance") == (0.2, 0.5) and s.probe_step("rolling_resistance") == 0.2
+    names = probe_names(s)
+    assert names == ["ref_s1", "ref_s2", "rolling_resistance_s1", "rolling_resistance_s2",
+                     "rolling_resistance_L2_s1", "rolling_resistance_L2_s2"]  # fmt: skip
+    assert parse_probe_level(names[-1]) == ("rolling_resistance", 2, 2)
+    assert parse_probe_level("rolling_resistance_s2") == ("rolling_resistance", 1, 2)
+    assert parse_probe("rolling_resistance_L2_s1") == ("rolling_resistance", 1)
+    for bad in ([0.5, 0.2], [0.2, 0.9], []):
+        with pytest.raises(ValueError, match=r"probe.rolling_resistance.*rising list"):
+            DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE,
+                                        "probe": {"rolling_resistance": bad}})  # fmt: skip
+
+
+def test_response_curve_and_mde_follow_the_models_response():
+    """The screening's g(phi) on the two-level model is the response's own shape (exact here:
+    the constructed effect is one direction): 1 at the step, 0.1/0.3 at 0.5; (phi/0.4)^2 for the
+    variance effect.  The MDE is where g reaches the needed signal, on the curve below its peak
+    and by the kind's law from g(upper) above it; a curve that ends at or below 0 has none."""
+    from scipy.stats import norm
+
+    from calibration.discrepancy.fit import Problem, fit
+    from calibration.discrepancy.model import Packing
+    from calibration.discrepancy.noise import Whitener
+    from calibration.discrepancy.screening import fingerprints, minimum_detectable, strength_at
+
+    model, layout = _two_level_model()
+    y = model.predict(np.array([0.4]), {}, layout)
+    W = Whitener(np.diag(np.full(layout.n_obs, 1e-4)), np.flatnonzero(layout.train))
+    problem = Problem(Packing(model, ()), layout, y, W)
+    base = fit(problem, np.random.default_rng(0), 2, max_nfev=50)
+    fps = {f.name: f for f in fingerprints(problem, base, model.candidates)}
+    grid, g = fps["rolling_resistance"].curve
+    for phi, want in ((0.1, 0.5), (0.2, 1.0), (0.35, 2 / 3), (0.5, 1 / 3)):
+        assert np.interp(phi, grid, g) == pytest.approx(want, rel=1e-9)  # the knots are grid points
+    grid, g = fps["bond_strength_scatter"].curve
+    np.testing.assert_allclose(g, (grid / 0.4) ** 2, rtol=1e-9, atol=1e-12)
+    by = {c.name: c for c in model.candidates}
+    f, c = fps["rolling_resistance"], by["rolling_resistance"]
+    assert strength_at(f, c, 0.5) == pytest.approx(0.1, rel=1e-9)  # on the rising segment
+    assert strength_at(f, c, 0.9) == pytest.approx(0.18, rel=1e-9)
+    assert strength_at(f, c, 1.2) == pytest.approx(0.5 * 1.2 * 3, rel=1e-9)  # never reached: law from g(0.5)
+    minimum_detectable(list(fps.values()), model.candidates)
+    nf = float(np.linalg.norm(f.F))
+    need = norm.ppf(1 - 0.05 / 2) + norm.ppf(0.8)
+    assert f.mde == pytest.approx(strength_at(f, c, need / (nf * 0.2)), rel=1e-12)
+    f.curve = (grid, -g)  # a response that only ever points away
+    assert strength_at(f, c, 0.5) is None
