@@ -281,11 +281,13 @@ class Simulation:
                    self.nl.pair_j, self.table, NORMAL_MODELS[self.normal_model],
                    count, ratio, w2)  # fmt: skip
         wall_count = np.zeros(nw, np.int64)
+        wall_ratio = np.zeros(n)  # largest wall overlap / radius, apart, to name the partner
         p = self._packed
         wall_stats(self.positions, self.radii, self.masses, self.species, p.kind, p.origin,
-                   p.geom, self.wall_table, NORMAL_MODELS[self.normal_model], ratio, w2,
+                   p.geom, self.wall_table, NORMAL_MODELS[self.normal_model], wall_ratio, w2,
                    wall_count)  # fmt: skip
-        return count, ratio, float(w2.max()), wall_count, w2
+        self._wall_ratio = wall_ratio
+        return count, np.maximum(ratio, wall_ratio), float(w2.max()), wall_count, w2
 
     def check(self) -> None:
         """Stop with :class:`SimulationError` on NaN, excessive overlap or an unstable step."""
@@ -302,9 +304,12 @@ class Simulation:
         suggest = 0.3 / omega if omega > 0 else self.dt
         if ratio.max() > self.max_overlap_fraction:
             p = int(np.argmax(ratio))
+            partner = "a wall" if self._wall_ratio[p] >= ratio[p] else "another particle"
+            x, y, z = self.positions[p]
             raise SimulationError(
-                f"step {self.step} (t = {self.time:.6e} s): particle {p} overlaps by "
-                f"{ratio[p]:.1%} of its radius (limit {self.max_overlap_fraction:.0%}); "
+                f"step {self.step} (t = {self.time:.6e} s): particle {p} overlaps {partner} by "
+                f"{ratio[p]:.1%} of its radius (limit {self.max_overlap_fraction:.0%}) at "
+                f"({x:.3e}, {y:.3e}, {z:.3e}) m; "
                 f"suggested time_step <= {min(suggest, 0.5 * self.dt):.3e} s or a softer load"
             )
         if omega * self.dt > self.max_stability_number:

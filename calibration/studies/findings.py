@@ -11,12 +11,14 @@ docs of :func:`findings_table`.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import xarray as xr
 
 from dem.analysis.compaction_stages import compaction_stages
+from dem.units import parse_quantity
 
 from . import statistics as st
 from .cases import STUDIES
@@ -31,6 +33,20 @@ def _compaction(ds):
     return {k: ds[k].values[m] for k in ds.data_vars if ds[k].dims == ("record",)}
 
 
+def _bed_layers(ds, c) -> float:
+    """The thinnest tablet during compaction in primary diameters (the config's
+    ``primary_radius``; NaN without one): below ~3 the 'tablet' is a layer of squashed granules,
+    not a bed (the default scale's particle and cluster studies: 1.5-1.8)."""
+    try:
+        r = parse_quantity(json.loads(ds.attrs["config"])["particles"][0]["primary_radius"], "length",
+                           "particles[0].primary_radius")  # fmt: skip
+    except (KeyError, IndexError, TypeError, ValueError):
+        return math.nan
+    th = c.get("thickness", np.zeros(0))
+    th = th[np.isfinite(th)]
+    return float(th.min() / (2.0 * r)) if th.size and r > 0 else math.nan
+
+
 def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
     """Per-run scalars the findings use (NaN where a run cannot give one)."""
     f = settings["findings"]
@@ -42,6 +58,7 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
         "max_pressure": float(np.max(p)) if p.size else math.nan,
         "n_particles": float(ds.sizes["particle"]),
         "n_bonds": float(ds["n_bonds"]),
+        "bed_layers": _bed_layers(ds, c),
     }
     t0, nb = float(ds["compaction_start_time"]), c["intact_bonds"]
     try:
@@ -448,14 +465,38 @@ LONG_NAMES = {
     "crack_first_distance": "median distance of the first breaks from the centre / tablet radius (F4)",
     "crack_alignment": "alignment of the breaks on the loading diameter, 0 uniform, 1 on it (F4)",
     "crack_from_bonds": "1: crack from bond breaks, 0: from lost contacts (F4)",
+    "bed_layers": "thinnest tablet during compaction / primary diameter",
 }
+
+#: below this many primary diameters at the peak a study's tablets are a squashed layer
+THIN_BED = 3.0
+
+
+def thin_bed_note(ds: xr.Dataset) -> str:
+    """A warning naming each study whose median thinnest tablet is below :data:`THIN_BED`
+    primary diameters ('' when none is, or the runs do not say)."""
+    if "study_bed_layers" not in ds:
+        return ""
+    names, layers = ds["study_name"].values.astype(str), ds["study_bed_layers"].values
+    thin = []
+    for s in dict.fromkeys(names.tolist()):
+        v = layers[(names == s) & np.isfinite(layers)]
+        if v.size and np.median(v) < THIN_BED:
+            thin.append(f"{s} {v.min():.1f}-{v.max():.1f}")
+    if not thin:
+        return ""
+    return ("**Thin tablets:** at the peak the tablets are only " + ", ".join(thin) + " primary "
+            f"diameters thick (below {THIN_BED:g}): a layer of a few squashed granules, not a bed, so "
+            "hardness and force chains there describe that layer; more granules per die (the study's "
+            "`granules`, or config/paper.yaml) make a tablet.")
 
 
 def findings_markdown(ds: xr.Dataset, scale_note: str = "") -> str:
     """The findings table in Markdown."""
     out = ["## Findings of the source study, measured", ""]
-    if scale_note:
-        out += [scale_note, ""]
+    for note in (scale_note, thin_bed_note(ds)):
+        if note:
+            out += [note, ""]
     out += [
         "| finding | statistic | value [95 % interval] | study | agrees | n | detail |",
         "| --- | --- | --- | --- | --- | --- | --- |",

@@ -197,14 +197,15 @@ def test_excessive_overlap_stops_with_overlap_message():
     msg = str(err.value)
     assert "overlap" in msg
     assert sim.step == 10  # the check at the end of the call
-    frac = _number(r"overlaps by ([0-9.]+)\s*%", msg)
+    frac = _number(r"overlaps another particle by ([0-9.]+)\s*%", msg)
     assert frac == pytest.approx(50.0, abs=0.5)
     assert re.search(r"limit 30\s*%", msg), msg
     assert re.search(r"particle [01]\b", msg), msg
 
 
 def test_excessive_wall_overlap_names_the_particle():
-    """The same against a wall: sphere 1 of three sits 50 % of its radius inside the floor."""
+    """The same against a wall: sphere 1 of three sits 50 % of its radius inside the floor; the
+    message names the wall as the partner and gives the sphere's position."""
     mat = _material(restitution=0.5)
     pos = [[0.0, 0.0, 2 * R], [5 * R, 0.0, 0.5 * R], [-5 * R, 0.0, 2 * R]]
     sim = Simulation(pos, [R] * 3, [0] * 3, [mat], walls=[Plane("floor", mat)], time_step=1e-7,
@@ -213,7 +214,8 @@ def test_excessive_wall_overlap_names_the_particle():
         sim.run(5)
     msg = str(err.value)
     assert re.search(r"particle 1\b", msg), msg
-    assert _number(r"overlaps by ([0-9.]+)\s*%", msg) == pytest.approx(50.0, abs=0.5)
+    assert _number(r"overlaps a wall by ([0-9.]+)\s*%", msg) == pytest.approx(50.0, abs=0.5)
+    assert _number(r"at \([-0-9.e+]+, [-0-9.e+]+, ([-0-9.e+]+)\) m", msg) == pytest.approx(0.5 * R, rel=1e-3)
 
 
 # ------------------------------------------------------------------ (e) EEPA unloading at set-up

@@ -94,3 +94,25 @@ def test_a_shape_with_one_run_makes_f6_inconclusive_and_says_why():
     # with every shape replicated the detail says nothing of the kind
     full = [r for k, r in rows.items() if k[0] == "F6"][0]
     assert "too few" not in full["detail"]
+
+
+def test_thin_bed_is_measured_in_primary_diameters_and_flagged():
+    """_bed_layers: the thinnest compaction record over the primary diameter (here 150 um / 50 um
+    = 3); thin_bed_note names a study whose median is below 3 primary diameters and not one above."""
+    import json
+
+    import numpy as np
+    import pytest
+    import xarray as xr
+
+    from calibration.studies.findings import _bed_layers, thin_bed_note
+
+    ds = xr.Dataset(attrs={"config": json.dumps({"particles": [{"primary_radius": "25 um"}]})})
+    c = {"thickness": np.array([4e-4, 2e-4, 1.5e-4, np.nan, 1.6e-4])}
+    assert _bed_layers(ds, c) == pytest.approx(3.0, rel=1e-12)
+    assert np.isnan(_bed_layers(xr.Dataset(), c))
+    runs = xr.Dataset({"study_name": ("study_run", ["mixture"] * 2 + ["particles"] * 3),
+                       "study_bed_layers": ("study_run", [4.0, 3.5, 1.5, 1.8, np.nan])})  # fmt: skip
+    note = thin_bed_note(runs)
+    assert "particles 1.5-1.8" in note and "mixture" not in note
+    assert thin_bed_note(runs.assign(study_bed_layers=runs["study_bed_layers"] * 3)) == ""
