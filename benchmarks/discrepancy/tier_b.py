@@ -26,10 +26,12 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from calibration.effects import parse_effects  # noqa: E402
+from calibration.effects import EFFECTS, parse_effects  # noqa: E402
 from calibration.pipeline import discrepancy_stage as stage  # noqa: E402
 from calibration.synthesize import synthesize  # noqa: E402
 
@@ -154,19 +156,33 @@ def main(argv=None) -> int:
 
 
 def _hidden_mde(verdict: dict, effects: dict) -> dict:
-    """The analysis's MDE (plain and noise-aware) and fingerprint snr of the one hidden effect."""
+    """The analysis's MDEs (plain, noise-aware, bootstrap) and fingerprint snr of the one hidden
+    effect, with its kind, the response g at the hidden strength and the g each MDE needs."""
     if len(effects) != 1:
         return {}
     (name, value), = effects.items()
     c = (verdict.get("candidates") or {}).get(name) or {}
+    curve = c.get("response_curve")
+    g = float(np.interp(value, curve["phi"], curve["g"])) if curve and value <= curve["phi"][-1] else None
     return {"hidden_strength": value, "mde": c.get("mde"), "mde_noise_aware": c.get("mde_noise_aware"),
-            "mde_bootstrap": c.get("mde_bootstrap"),
+            "mde_bootstrap": c.get("mde_bootstrap"), "g_hidden": g, "targets": c.get("signal_targets") or {},
+            "kind": EFFECTS[name].kind, "detectable_range": c.get("detectable_range"),
             "snr": c.get("fingerprint_snr"), "testable": c.get("testable")}  # fmt: skip
 
 
 def _above(row: dict, key: str, factor: float = 2.0) -> bool:
-    m = row.get(key)
-    return m is not None and row.get("hidden_strength") is not None and row["hidden_strength"] >= factor * m
+    """"Well above the MDE": the expected signal at the hidden strength is what the kind's law
+    (linear; quadratic for a variance effect) gives at ``factor`` x the MDE: ``g(hidden) >=
+    factor (or factor^2) x`` the MDE's target g.  The same as ``hidden >= factor x MDE`` for a
+    response that follows the law; for one that rises and falls back (rolling resistance at the
+    tiny scale) a strength past the peak is not counted as above.  Without a curve: strengths."""
+    m, h = row.get(key), row.get("hidden_strength")
+    if m is None or h is None:
+        return False
+    target = (row.get("targets") or {}).get(key)
+    if row.get("g_hidden") is not None and target is not None:
+        return row["g_hidden"] >= (factor if row.get("kind") == "mean" else factor**2) * target
+    return h >= factor * m
 
 
 if __name__ == "__main__":

@@ -37,7 +37,7 @@ the common random numbers.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.stats import norm
@@ -60,6 +60,7 @@ class Fingerprint:
     mde_bootstrap: float | None = None
     noise: float = 0.0  # nu_k: expected |F_k|^2 from the fingerprint's own noise (0: none given)
     curve: tuple | None = None  # (phi (m,), g (m,)): response_curve; None: the kind's law
+    targets: dict = field(default_factory=dict)  # {mde kind: the g each MDE needs (probe units)}
 
     @property
     def snr(self) -> float | None:
@@ -192,13 +193,16 @@ def minimum_detectable(fps: list[Fingerprint], candidates, alpha: float = 0.05, 
     k = max(1, sum(f.testable for f in fps))
     need = float(norm.ppf(1.0 - alpha / k) + norm.ppf(power))
 
-    def one(f, nf, c):  # the signal at phi is nf probe g(phi)
-        return strength_at(f, c, need / (nf * c.probe)) if nf > 0 else None
+    def one(f, nf, c, kind):  # the signal at phi is nf probe g(phi)
+        if nf <= 0:
+            return None
+        f.targets[kind] = need / (nf * c.probe)
+        return strength_at(f, c, f.targets[kind])
 
     for f in fps:
         c = by[f.name]
-        f.mde = one(f, float(np.linalg.norm(f.F)), c) if f.testable else None
-        f.mde_noise_aware = one(f, f.signal_norm, c) if f.testable else None
+        f.mde = one(f, float(np.linalg.norm(f.F)), c, "mde") if f.testable else None
+        f.mde_noise_aware = one(f, f.signal_norm, c, "mde_noise_aware") if f.testable else None
 
 
 def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float = 0.05,
@@ -230,7 +234,29 @@ def bootstrap_detectable(fps: list[Fingerprint], candidates, null, alpha: float 
         s = max(float(np.sort(r)[math.ceil(power * len(r)) - 1]), 0.0)
         if not s <= 1e3:
             continue
+        f.targets["mde_bootstrap"] = s
         f.mde_bootstrap = strength_at(f, by[f.name], s)
+
+
+def detectable_range(f: Fingerprint, s: float | None) -> tuple[float, float] | None:
+    """``(low, high)``: the first and last strength within ``[0, upper]`` whose expected score
+    along ``F`` reaches ``s`` probe units (``f.curve``; a response that rises and falls back is
+    detectable only in between, and strengths beyond ``high`` are not "well above the MDE");
+    None without a curve or when no strength in range reaches it."""
+    if f.curve is None or s is None:
+        return None
+    grid, g = f.curve
+    hit = np.flatnonzero(g >= s)
+    if not hit.size:
+        return None
+
+    def cross(i, j):  # where g crosses s between grid points i (below) and j (at or above)
+        return float(grid[i] + (s - g[i]) / (g[j] - g[i]) * (grid[j] - grid[i]))
+
+    a, b = int(hit[0]), int(hit[-1])
+    lo = float(grid[a]) if a == 0 else cross(a - 1, a)
+    hi = float(grid[b]) if b == grid.size - 1 else cross(b + 1, b)
+    return lo, hi
 
 
 def segment_profile(fp: Fingerprint, segments: np.ndarray) -> dict:

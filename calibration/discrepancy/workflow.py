@@ -42,6 +42,7 @@ from calibration.discrepancy.observations import LAYOUT_DEFAULTS, CurveSet, Layo
 from calibration.discrepancy.screening import (
     bootstrap_detectable,
     confusability,
+    detectable_range,
     fingerprints,
     minimum_detectable,
     scores,
@@ -119,6 +120,10 @@ def resolve_config(config: dict | None) -> dict:
 
 def config_hash(cfg: dict) -> str:
     return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _range(r):
+    return None if r is None else [float(r[0]), float(r[1])]
 
 
 def _f(v):
@@ -207,6 +212,12 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
             "mde": _f(f.mde),
             "mde_noise_aware": _f(f.mde_noise_aware),
             "mde_bootstrap": _f(f.mde_bootstrap),
+            # g(phi): the expected score along F at phi over its value at the probe, and the g
+            # each MDE needs (screening.response_curve); where g first and last reaches the plain MDE's
+            "response_curve": None if f.curve is None else {"phi": f.curve[0].tolist(),
+                                                            "g": f.curve[1].tolist()},
+            "signal_targets": {k: float(v) for k, v in f.targets.items()},
+            "detectable_range": _range(detectable_range(f, f.targets.get("mde"))),
             "units": by[f.name].units,
             "LR": None,
             "delta_bic": None,

@@ -359,6 +359,13 @@ def verdict_dataset(verdicts: dict):
         data = _table(verdicts, cases, "candidates", cands, key)
         attrs = {"units": "1", "long_name": long}
         ds[f"disc_candidate_{key.lower()}"] = (("dcase", "candidate"), data, attrs)
+    for j, side in enumerate(("low", "high")):
+        data = [[_num(((v["candidates"].get(k) or {}).get("detectable_range") or [None, None])[j])
+                 for k in cands] for v in one]  # fmt: skip
+        ds[f"disc_candidate_detectable_{side}"] = (
+            ("dcase", "candidate"), data,
+            {"units": "1", "long_name": f"{side} end of the strengths in range whose expected score reaches "
+                                        "the plain MDE's (in the effect's units)"})  # fmt: skip
     testable = [[int(bool((v["candidates"].get(k) or {}).get("testable"))) for k in cands] for v in one]
     ds["disc_candidate_testable"] = (("dcase", "candidate"), testable,
                                      {"units": "1", "long_name": "testable (1/0)"})  # fmt: skip

@@ -347,7 +347,12 @@ def test_response_curve_and_mde_follow_the_models_response():
     from calibration.discrepancy.fit import Problem, fit
     from calibration.discrepancy.model import Packing
     from calibration.discrepancy.noise import Whitener
-    from calibration.discrepancy.screening import fingerprints, minimum_detectable, strength_at
+    from calibration.discrepancy.screening import (
+        detectable_range,
+        fingerprints,
+        minimum_detectable,
+        strength_at,
+    )
 
     model, layout = _two_level_model()
     y = model.predict(np.array([0.4]), {}, layout)
@@ -369,5 +374,9 @@ def test_response_curve_and_mde_follow_the_models_response():
     nf = float(np.linalg.norm(f.F))
     need = norm.ppf(1 - 0.05 / 2) + norm.ppf(0.8)
     assert f.mde == pytest.approx(strength_at(f, c, need / (nf * 0.2)), rel=1e-12)
+    # the response rises to 1 at 0.2 and falls to 1/3 at 0.5: g >= 0.5 from 0.1 to 0.425 only
+    assert detectable_range(f, 0.5) == pytest.approx((0.1, 0.425), rel=1e-9)
+    assert detectable_range(f, 0.2) == pytest.approx((0.04, 0.5), rel=1e-9)
+    assert detectable_range(f, 1.2) is None
     f.curve = (grid, -g)  # a response that only ever points away
     assert strength_at(f, c, 0.5) is None
