@@ -44,6 +44,11 @@ def _overall(gap: dict | None) -> dict:
     return ((gap or {}).get("all") or {}).get("overall") or {}
 
 
+def _span(r) -> str:
+    """``[low, high]`` of the strengths that reach the plain MDE's signal, '-' for none."""
+    return "-" if not r else f"{_f(r[0])}-{_f(r[1])}"
+
+
 def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     """A short Markdown summary: decision, effect, strength, held-out gap before and after (the
     model and the DEM confirmation) and the candidate table."""
@@ -72,14 +77,15 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
         per = [f"{s} {_f(b[s]['D'], '.2f')} -> {_f(a[s]['D'], '.2f')}" for s in b]
         lines.append("- DEM runs, held-out D per segment (before -> after): " + ", ".join(per))
     lines += ["", "| candidate | testable | identifiability | score | LR | p | strength | MDE | "
-              "noise-aware MDE | bootstrap MDE | fingerprint snr |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+              "noise-aware MDE | bootstrap MDE | detectable range | fingerprint snr |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for name, c in (verdict.get("candidates") or {}).items():
         st = c.get("strength") or {}
         lines.append(f"| {name} | {'yes' if c.get('testable') else 'no: ' + str(c.get('reason'))} | "
                      f"{_f(c.get('identifiability'), '.2f')} | {_f(c.get('score'))} | {_f(c.get('LR'))} | "
                      f"{_f(c.get('p_value'))} | {_f(st.get('value'))} | {_f(c.get('mde'))} | "
                      f"{_f(c.get('mde_noise_aware'))} | {_f(c.get('mde_bootstrap'))} | "
+                     f"{_span(c.get('detectable_range'))} | "
                      f"{_f(c.get('fingerprint_snr'), '.2f')} |")  # fmt: skip
     lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
     for seg, m in (verdict.get("discrepancy_map") or {}).items():

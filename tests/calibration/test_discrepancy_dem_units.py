@@ -380,3 +380,16 @@ def test_response_curve_and_mde_follow_the_models_response():
     assert detectable_range(f, 1.2) is None
     f.curve = (grid, -g)  # a response that only ever points away
     assert strength_at(f, c, 0.5) is None
+
+
+def test_verdict_summary_shows_the_detectable_range():
+    """The candidates table of the verdict report gives each candidate's detectable range, '-' where
+    no strength in range reaches the plain MDE's signal."""
+    from calibration.discrepancy_report import summary_markdown
+
+    cands = {"rolling_resistance": {"testable": True, "mde": 0.1, "detectable_range": [0.1, 0.425]},
+             "plasticity": {"testable": True, "mde": 1.2, "detectable_range": None}}  # fmt: skip
+    md = summary_markdown({"decision": "none", "effect": None, "candidates": cands})
+    row = {ln.split("|")[1].strip(): ln for ln in md.splitlines() if ln.startswith("| ")}
+    assert "detectable range" in md and "| 0.1-0.425 |" in row["rolling_resistance"]
+    assert "| - |" in row["plasticity"]
