@@ -94,7 +94,8 @@ def expected_jobs(cfg: dict) -> dict:
         effects = model.get("effects", ["wall_friction", "rolling_resistance", "adhesion", "plasticity",
                                         "bond_strength_scatter"])  # fmt: skip
         # adhesion has no probe runs (it needs plasticity); the strength scatter gets every seed
-        probes = refs + sum(refs if e == "bond_strength_scatter" else per_mean
+        levels = {e: len(v) if isinstance(v, list) else 1 for e, v in (model.get("probe") or {}).items()}
+        probes = refs + sum((refs if e == "bond_strength_scatter" else per_mean) * levels.get(e, 1)
                             for e in effects if e != "adhesion")  # fmt: skip
         disc_jobs = {"disc_design_run": model.get("n_design", 8), "disc_baseline": k,
                      "disc_probe_run": k * probes, "disc_analyse": k, "disc_confirm_run": k * refs,
@@ -130,6 +131,24 @@ def test_dry_run_lists_the_expected_jobs(name, tmp_path):
         str(tmp_path),
     )
     assert job_counts(proc.stdout + proc.stderr) == expected_jobs(config_of(name))
+
+
+def test_dry_run_lists_the_runs_of_every_probe_level(tmp_path):
+    """A setup with two probe levels of rolling resistance adds its ``_L2_sK`` runs (the probe
+    wildcard takes them)."""
+    setup = yaml.safe_load((ROOT / "config/discrepancy/tiny.yaml").read_text())
+    setup["model"]["probe"] = {"rolling_resistance": [0.2, 0.5]}
+    (tmp_path / "setup.yaml").write_text(yaml.safe_dump(setup))
+    cfg = config_of("config.yaml")
+    cfg["discrepancy"]["setup"] = str(tmp_path / "setup.yaml")
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    work = tmp_path / "work"
+    proc = snakemake("-n", "--configfile", str(tmp_path / "config.yaml"), "--replace-workflow-config",
+                     "--directory", str(work))  # fmt: skip
+    counts = job_counts(proc.stdout + proc.stderr)
+    assert counts == expected_jobs(cfg)
+    assert counts["disc_probe_run"] == expected_jobs(config_of("config.yaml"))["disc_probe_run"] + 3
+    assert "rolling_resistance_L2_s3.nc" in proc.stdout + proc.stderr
 
 
 def test_a_merged_configfile_is_refused():

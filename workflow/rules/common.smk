@@ -127,7 +127,7 @@ else:
 wildcard_constraints:
     dcase="|".join(re.escape(c) for c in DISC_CASES) or "NO_CASE",
     dpoint=r"p\d\d",
-    probe=r"[a-z_]+_s\d+",
+    probe=r"[a-z_]+(_L\d+)?_s\d+",
     confirm=r"s\d+",
 
 
