@@ -77,8 +77,8 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
         per = [f"{s} {_f(b[s]['D'], '.2f')} -> {_f(a[s]['D'], '.2f')}" for s in b]
         lines.append("- DEM runs, held-out D per segment (before -> after): " + ", ".join(per))
     lines += ["", "| candidate | testable | identifiability | score | LR | p | strength | MDE | "
-              "noise-aware MDE | bootstrap MDE | detectable range | fingerprint snr |",
-              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+              "noise-aware MDE | bootstrap MDE | detectable range | probe levels | fingerprint snr |",
+              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
     for name, c in (verdict.get("candidates") or {}).items():
         st = c.get("strength") or {}
         lines.append(f"| {name} | {'yes' if c.get('testable') else 'no: ' + str(c.get('reason'))} | "
@@ -86,6 +86,7 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
                      f"{_f(c.get('p_value'))} | {_f(st.get('value'))} | {_f(c.get('mde'))} | "
                      f"{_f(c.get('mde_noise_aware'))} | {_f(c.get('mde_bootstrap'))} | "
                      f"{_span(c.get('detectable_range'))} | "
+                     f"{', '.join(format(v, 'g') for v in c.get('probe_levels') or []) or 'n/a'} | "
                      f"{_f(c.get('fingerprint_snr'), '.2f')} |")  # fmt: skip
     lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
     for seg, m in (verdict.get("discrepancy_map") or {}).items():

@@ -218,6 +218,9 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
                                                             "g": f.curve[1].tolist()},
             "signal_targets": {k: float(v) for k, v in f.targets.items()},
             "detectable_range": _range(detectable_range(f, f.targets.get("mde"))),
+            # where the model's response was measured (one level: linear, or quadratic, beyond it)
+            "probe_levels": [float(v) for v in
+                             getattr(model, "probe_levels", {}).get(f.name, (by[f.name].probe,))],
             "units": by[f.name].units,
             "LR": None,
             "delta_bic": None,

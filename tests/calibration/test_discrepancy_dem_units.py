@@ -387,9 +387,10 @@ def test_verdict_summary_shows_the_detectable_range():
     no strength in range reaches the plain MDE's signal."""
     from calibration.discrepancy_report import summary_markdown
 
-    cands = {"rolling_resistance": {"testable": True, "mde": 0.1, "detectable_range": [0.1, 0.425]},
+    cands = {"rolling_resistance": {"testable": True, "mde": 0.1, "detectable_range": [0.1, 0.425],
+                                    "probe_levels": [0.2, 0.5]},
              "plasticity": {"testable": True, "mde": 1.2, "detectable_range": None}}  # fmt: skip
     md = summary_markdown({"decision": "none", "effect": None, "candidates": cands})
     row = {ln.split("|")[1].strip(): ln for ln in md.splitlines() if ln.startswith("| ")}
-    assert "detectable range" in md and "| 0.1-0.425 |" in row["rolling_resistance"]
+    assert "detectable range" in md and "| 0.1-0.425 | 0.2, 0.5 |" in row["rolling_resistance"]
     assert "| - |" in row["plasticity"]
