@@ -60,6 +60,8 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
         "n_bonds": float(ds["n_bonds"]),
         "bed_layers": _bed_layers(ds, c),
     }
+    nb0 = c["intact_bonds"]
+    out["bonds_surviving"] = float(nb0[-1] / nb0[0]) if nb0.size and nb0[0] > 0 else math.nan
     t0, nb = float(ds["compaction_start_time"]), c["intact_bonds"]
     try:
         sg = compaction_stages(
@@ -466,7 +468,11 @@ LONG_NAMES = {
     "crack_alignment": "alignment of the breaks on the loading diameter, 0 uniform, 1 on it (F4)",
     "crack_from_bonds": "1: crack from bond breaks, 0: from lost contacts (F4)",
     "bed_layers": "thinnest tablet during compaction / primary diameter",
+    "bonds_surviving": "fraction of the bonds intact at the start of compaction still intact at its end",
 }
+
+#: below this fraction of surviving bonds in every run the tablets are held by contact adhesion alone
+FEW_BONDS = 0.05
 
 #: below this many primary diameters at the peak a study's tablets are a squashed layer
 THIN_BED = 3.0
@@ -491,10 +497,25 @@ def thin_bed_note(ds: xr.Dataset) -> str:
             "`granules`, or config/paper.yaml) make a tablet.")
 
 
+def few_bonds_note(ds: xr.Dataset) -> str:
+    """A warning when in every run fewer than :data:`FEW_BONDS` of the bonds survive compaction
+    ('' otherwise, or when the runs do not say)."""
+    if "study_bonds_surviving" not in ds:
+        return ""
+    v = ds["study_bonds_surviving"].values
+    v = v[np.isfinite(v)]
+    if not v.size or v.max() >= FEW_BONDS:
+        return ""
+    return (f"**Bonds:** at most {v.max():.1%} of the bonds survive compaction in any run (of those "
+            "intact at its start), so the "
+            "hardness tests (F4-F6) load tablets held by contact adhesion alone, not bonded "
+            "clusters; the bond strengths are the template's, not calibrated.")
+
+
 def findings_markdown(ds: xr.Dataset, scale_note: str = "") -> str:
     """The findings table in Markdown."""
     out = ["## Findings of the source study, measured", ""]
-    for note in (scale_note, thin_bed_note(ds)):
+    for note in (scale_note, thin_bed_note(ds), few_bonds_note(ds)):
         if note:
             out += [note, ""]
     out += [

@@ -116,3 +116,16 @@ def test_thin_bed_is_measured_in_primary_diameters_and_flagged():
     note = thin_bed_note(runs)
     assert "particles 1.5-1.8" in note and "mixture" not in note
     assert thin_bed_note(runs.assign(study_bed_layers=runs["study_bed_layers"] * 3)) == ""
+
+
+def test_few_surviving_bonds_are_flagged():
+    """few_bonds_note speaks when every run keeps fewer than 5 % of its bonds, not otherwise."""
+    import numpy as np
+    import xarray as xr
+
+    from calibration.studies.findings import few_bonds_note
+
+    runs = xr.Dataset({"study_bonds_surviving": ("study_run", [0.013, 0.0, np.nan])})
+    assert "at most 1.3% of the bonds survive" in few_bonds_note(runs)
+    assert few_bonds_note(runs.assign(study_bonds_surviving=("study_run", [0.013, 0.2, 0.0]))) == ""
+    assert few_bonds_note(xr.Dataset()) == ""
