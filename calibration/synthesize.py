@@ -22,6 +22,7 @@ it is reproducible from ``seed``.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import os
 import subprocess
@@ -123,6 +124,30 @@ def _run_replicate(cfg: dict, work: Path, threads: int, log) -> Path:
     return out
 
 
+#: a packing seed whose random placement fails is replaced by seed + PLACEMENT_STEP x attempt
+PLACEMENT_STEP = 10_000_000
+
+
+def placeable_config(base: dict, values: dict, seed: int, tries: int = 10) -> dict:
+    """The run config of ``base`` with ``values`` and packing seed ``seed``, or, where the random
+    placement of that seed fails (a die too full for its granules: "placed only 4 of 5
+    objects"), with the first of ``seed + PLACEMENT_STEP k`` (k = 1 .. tries - 1) that places
+    them all, so a replicate is a packing and not a failed run; reproducible from ``seed``."""
+    from calibration.dem_config import point_config
+    from dem.config import ConfigError, config_from_dict
+
+    for k in range(tries):
+        cfg = point_config(base, {**values, "seed": int(seed) + PLACEMENT_STEP * k})
+        try:
+            config_from_dict(copy.deepcopy(cfg))
+            return cfg
+        except ConfigError as err:
+            if "placed only" not in str(err):
+                raise
+            last = err
+    raise ValueError(f"packing seed {seed}: no random placement in {tries} tries: {last}")
+
+
 def synthesize(template, out_dir, effects: dict[str, float] | None = None, seed: int = 1, noise: float = 1.0,
                replicates: int = 3, overrides: dict | None = None, threads: int = 1,
                material: str | None = None,
@@ -146,14 +171,15 @@ def synthesize(template, out_dir, effects: dict[str, float] | None = None, seed:
                 "bond_strength_scatter" not in effects:  # fmt: skip
             raise ValueError(f"{template}: particles.bonds.weibull_modulus is set; the base model has no "
                              "bond strength scatter (remove it, or pass --effect bond_strength_scatter=CV)")
-    from calibration.dem_config import point_config
 
     species = [s["name"] for s in base.get("species", [])]
     rng = np.random.default_rng([int(seed), 20261217])
     curves = []
     out_dir.mkdir(parents=True, exist_ok=True)
+    packing_seeds = []
     for r in range(1, int(replicates) + 1):
-        cfg = point_config(base, {**values, "seed": 1000 * int(seed) + r})
+        cfg = placeable_config(base, values, 1000 * int(seed) + r)
+        packing_seeds.append(int(cfg["seed"]))
         run = _run_replicate(cfg, out_dir / "runs" / f"r{r:02d}", threads, log)
         with xr.open_dataset(run) as ds:
             curves.append(add_noise(run_curves(ds.load()), noise, rng))
@@ -187,7 +213,7 @@ def synthesize(template, out_dir, effects: dict[str, float] | None = None, seed:
             "effects": {k: float(v) for k, v in effects.items()},
             "effect_fields": {k: float(v) for k, v in values.items()},
             "seed": int(seed),
-            "packing_seeds": [1000 * int(seed) + r for r in range(1, int(replicates) + 1)],
+            "packing_seeds": packing_seeds,
             "noise_level": float(noise),
             "noise_sd_at_level_1": dict(REALISTIC_NOISE),
             "template": str(template),

@@ -394,3 +394,27 @@ def test_verdict_summary_shows_the_detectable_range():
     row = {ln.split("|")[1].strip(): ln for ln in md.splitlines() if ln.startswith("| ")}
     assert "detectable range" in md and "| 0.1-0.425 | 0.2, 0.5 |" in row["rolling_resistance"]
     assert "| - |" in row["plasticity"]
+
+
+def test_a_packing_seed_that_cannot_be_placed_is_replaced_reproducibly():
+    """At the tiny scale with 23 um primaries packing seed 18003 cannot place its 5 granules
+    (a Tier-B data replicate stopped on it); placeable_config takes the next seed of its
+    sequence that places them and keeps a seed that places as it is."""
+    import copy
+
+    from calibration.dem_config import point_config
+    from calibration.pipeline.dem_stage import apply_overrides
+    from calibration.synthesize import PLACEMENT_STEP, placeable_config
+    from dem.config import ConfigError, config_from_dict
+
+    setup = yaml.safe_load((ROOT / "config/discrepancy/tiny.yaml").read_text())["model"]
+    base = apply_overrides(yaml.safe_load(TEMPLATE.read_text()),
+                           {**setup["overrides"], "particles.primary_radius": 2.3e-5})  # fmt: skip
+    with pytest.raises(ConfigError, match="placed only"):  # the premise: this seed does not place
+        config_from_dict(copy.deepcopy(point_config(base, {**off_values(), "seed": 18003})))
+    cfg = placeable_config(base, off_values(), 18003)
+    assert cfg["seed"] == 18003 + PLACEMENT_STEP
+    assert placeable_config(base, off_values(), 18003)["seed"] == cfg["seed"]  # reproducible
+    assert placeable_config(base, off_values(), 18001)["seed"] == 18001
+    with pytest.raises(ValueError, match="packing seed 18003: no random placement in 1 tries"):
+        placeable_config(base, off_values(), 18003, tries=1)
