@@ -29,6 +29,10 @@ model:
   n_design: 6
   seed: 7
   reference_seeds: 3
+  # wall friction's response is concave above its 0.3 step (g(0.4) = 1.08 of its 0.3 value,
+  # not 1.33): with one level the default case came out 0.282 [0.218, 0.347] for a hidden 0.4,
+  # with a second level at 0.6 (3 more probe runs, ~45 s) 0.527 [0.247, 0.783] (2026-12-20)
+  probe: {wall_friction: [0.3, 0.6]}
 analysis:
   # S1 starts at 3 % of the peak pressure (below it the DEM bed is not loaded throughout); the
   # loading and unloading grids stop below the peak (a run overshoots its target by a few %)

@@ -137,7 +137,7 @@ def test_dry_run_lists_the_runs_of_every_probe_level(tmp_path):
     """A setup with two probe levels of rolling resistance adds its ``_L2_sK`` runs (the probe
     wildcard takes them)."""
     setup = yaml.safe_load((ROOT / "config/discrepancy/tiny.yaml").read_text())
-    setup["model"]["probe"] = {"rolling_resistance": [0.2, 0.5]}
+    setup["model"]["probe"] = {**(setup["model"].get("probe") or {}), "rolling_resistance": [0.2, 0.5]}
     (tmp_path / "setup.yaml").write_text(yaml.safe_dump(setup))
     cfg = config_of("config.yaml")
     cfg["discrepancy"]["setup"] = str(tmp_path / "setup.yaml")
