@@ -319,3 +319,18 @@ def write_point_config(template_path, values: dict, out_path) -> Path:
         if tmp.exists():
             tmp.unlink()
     return out_path
+
+
+def placement_error(cfg: dict):
+    """The :class:`dem.config.ConfigError` of ``cfg``'s random placement when it cannot place its
+    objects (a die too full for its granules: "placed only 4 of 5 objects", "overlap"), None
+    when ``cfg`` builds; any other config error is raised.  Builds the config (~1 s)."""
+    from dem.config import ConfigError, config_from_dict
+
+    try:
+        config_from_dict(cfg)
+    except ConfigError as err:
+        if "overlap" not in str(err) and "placed only" not in str(err):
+            raise
+        return err
+    return None

@@ -123,18 +123,18 @@ class DEMModel:
         ref_rows = None
         if len(self.reference) > 1:
             ref_rows = layout.vectors(curveset(self.reference, self.punch_speed))
+        def shift(runs):  # D: the runs' mean vector minus that of the reference runs of their seeds
+            ref_n = curveset(self.reference[: len(runs)], self.punch_speed)
+            return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(ref_n)
+
         prints, print_noise, knots = {}, {}, {}
         for k, runs in self.probes.items():
-            n = len(runs)
-            base = layout.mean_vector(curveset(self.reference[:n], self.punch_speed))
-            probe = layout.mean_vector(curveset(runs, self.punch_speed))
-            d = (probe - base) / self.probe_steps[k]
+            d = shift(runs) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
             print_noise[k] = self._print_noise(layout, k, runs, ref_rows)
             knots[k] = [(self.probe_steps[k], prints[k] * self.probe_steps[k])]
             for lv, more in self.levels.get(k, ()):
-                D = layout.mean_vector(curveset(more, self.punch_speed)) - layout.mean_vector(
-                    curveset(self.reference[: len(more)], self.punch_speed))
+                D = shift(more)
                 knots[k].append((lv, np.where(np.isfinite(D), D, 0.0)))
         parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints, "ref_rows": ref_rows,
                  "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows),

@@ -22,7 +22,6 @@ it is reproducible from ``seed``.
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import os
 import subprocess
@@ -133,18 +132,13 @@ def placeable_config(base: dict, values: dict, seed: int, tries: int = 10) -> di
     placement of that seed fails (a die too full for its granules: "placed only 4 of 5
     objects"), with the first of ``seed + PLACEMENT_STEP k`` (k = 1 .. tries - 1) that places
     them all, so a replicate is a packing and not a failed run; reproducible from ``seed``."""
-    from calibration.dem_config import point_config
-    from dem.config import ConfigError, config_from_dict
+    from calibration.dem_config import placement_error, point_config
 
     for k in range(tries):
         cfg = point_config(base, {**values, "seed": int(seed) + PLACEMENT_STEP * k})
-        try:
-            config_from_dict(copy.deepcopy(cfg))
+        last = placement_error(cfg)
+        if last is None:
             return cfg
-        except ConfigError as err:
-            if "placed only" not in str(err):
-                raise
-            last = err
     raise ValueError(f"packing seed {seed}: no random placement in {tries} tries: {last}")
 
 

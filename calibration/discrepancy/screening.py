@@ -161,11 +161,10 @@ def strength_at(f: Fingerprint, c, s: float) -> float | None:
         return 0.0
     if f.curve is None:
         return float(c.probe * (s if c.kind == "mean" else np.sqrt(s)))
+    reach = detectable_range(f, s)
+    if reach is not None:
+        return reach[0]
     grid, g = f.curve
-    hit = np.flatnonzero(g >= s)
-    if hit.size:
-        i = int(hit[0])
-        return float(grid[i - 1] + (s - g[i - 1]) / (g[i] - g[i - 1]) * (grid[i] - grid[i - 1]))
     if g[-1] <= 0:
         return None
     r = s / g[-1]

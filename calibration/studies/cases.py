@@ -196,7 +196,7 @@ def place_granules(seed: int, bound, die_radius: float, height: float, tries: in
 def _placeable(cfg: dict, seed: int, die_height: float, tries: int = 20) -> dict:
     """``cfg`` with the clusters block ``seed`` of the first attempt whose random placement works,
     raising the placement height in steps up to 0.98 x the die height when none does."""
-    from dem.config import ConfigError, config_from_dict
+    from calibration.dem_config import placement_error
 
     block = cfg["particles"][0]
     z0 = float(block["random"]["z_max"].split()[0])
@@ -204,13 +204,9 @@ def _placeable(cfg: dict, seed: int, die_height: float, tries: int = 20) -> dict
         block["random"]["z_max"] = f"{z_max:.6g} m"
         for attempt in range(tries):
             block["seed"] = int(seed) * 100 + attempt
-            try:
-                config_from_dict(cfg)
+            last = placement_error(cfg)
+            if last is None:
                 return cfg
-            except ConfigError as err:
-                if "overlap" not in str(err) and "placed only" not in str(err):
-                    raise
-                last = err
     raise ValueError(f"no random placement of the granules found up to 0.98 x the die height: {last}")
 
 
