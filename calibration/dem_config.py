@@ -76,7 +76,7 @@ FIELDS = {
     "fill": {"energy_ratio": DL, "max_time": "time"},
     "compaction": {"speed": "velocity", "target_pressure": "pressure", "target_thickness": "length"},
     "unloading": {"speed": "velocity", "dwell_time": "time"},
-    "ejection": {"speed": "velocity"},
+    "ejection": {"speed": "velocity", "slide": DL},
     "rest": {"time": "time"},
     "hardness": {"plate_speed": "velocity", "max_travel": "length", "break_drop": DL},
 }  # fmt: skip

@@ -25,6 +25,9 @@ compaction.branch_pressures  list of pressures below the target: tabletability  
 unloading.speed            velocity > 0                                         compaction
 unloading.dwell_time       time >= 0 at peak load before unloading              0 s
 ejection.speed             velocity > 0                                         0.1 m/s
+ejection.slide             bore the tablet slides along before it leaves the    whole die
+                           die, in tablet thicknesses, > 0 (the die is moved
+                           down first: dem.press.stages.eject)
 rest.time                  time >= 0 after ejection                             1 ms
 hardness                   false (skip) or ``{plate_speed, max_travel,          0.0085 m/s,
                            break_drop: (0, 1)}``                                D/2, 0.25
@@ -144,8 +147,9 @@ def press_block(raw, mats, models) -> PressSpec:
     ub = _Block(pb.raw("unloading", {}), pb.sub("unloading"), ("speed", "dwell_time"))
     s.unloading_speed = ub.quantity("speed", "velocity", None, rng=_POS, unit="m/s")
     s.dwell_time = ub.quantity("dwell_time", "time", 0.0, rng=(0.0, INF, True, False), unit="s")
-    eb = _Block(pb.raw("ejection", {}), pb.sub("ejection"), ("speed",))
+    eb = _Block(pb.raw("ejection", {}), pb.sub("ejection"), ("speed", "slide"))
     s.ejection_speed = eb.quantity("speed", "velocity", s.ejection_speed, rng=_POS, unit="m/s")
+    s.ejection_slide = eb.number("slide", None, rng=_POS)
     rb = _Block(pb.raw("rest", {}), pb.sub("rest"), ("time",))
     s.rest_time = rb.quantity("time", "time", s.rest_time, rng=(0.0, INF, True, False), unit="s")
     hb = _optional_block(pb, "hardness", ("plate_speed", "max_travel", "break_drop"))

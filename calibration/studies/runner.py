@@ -251,7 +251,7 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
     laps["compaction"] = lap()
     unload(run, s.unloading_speed or s.compaction_speed)
     if settings.get("eject", True):
-        eject(run, s.ejection_speed)
+        eject(run, s.ejection_speed, slide=s.ejection_slide)
         rest(run, s.rest_time, res["min_thickness"])
     laps["unload_eject_rest"] = lap()
     h = hardness_with_frames(

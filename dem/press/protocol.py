@@ -40,7 +40,9 @@ class ProtocolSettings:
     compaction: upper punch at ``compaction_speed`` [m s-1] to ``target_pressure`` [Pa] (upper
     punch force / face area) or ``target_thickness`` [m]; ``branch_pressures`` [Pa] below it.
     unloading at ``unloading_speed`` (default the compaction speed); ``dwell_time`` [s] at
-    peak load before it; ejection at ``ejection_speed`` [m s-1]; ``rest_time`` [s] after it;
+    peak load before it; ejection at ``ejection_speed`` [m s-1] (``ejection_slide``: the bore
+    slid along, in tablet thicknesses, None the whole die; :func:`~dem.press.stages.eject`);
+    ``rest_time`` [s] after it;
     hardness: plate at ``plate_speed`` [m s-1] for at most ``max_plate_travel`` [m] (default
     D / 2), break at a ``break_drop`` fraction drop.  ``record_every``/``check_every`` [steps];
     ``chain_every`` [records]: force chains on every such record (0: never; records.py).
@@ -58,6 +60,7 @@ class ProtocolSettings:
     unloading_speed: float | None = None
     dwell_time: float = 0.0
     ejection_speed: float = 0.1
+    ejection_slide: float | None = None
     rest_time: float = 1e-3
     hardness: bool = True
     plate_speed: float = 0.0085
@@ -85,6 +88,8 @@ class ProtocolSettings:
         for name in ("compaction_speed", "ejection_speed", "plate_speed", "fill_max_time", "break_drop"):
             need(getattr(self, name) > 0, f"{name} must be > 0")
         need(self.break_drop < 1, "break_drop must be in (0, 1)")
+        need(self.ejection_slide is None or self.ejection_slide > 0,
+             "ejection_slide must be > 0 tablet thicknesses (or None: the whole die)")
         need(self.dwell_time >= 0 and self.rest_time >= 0, "dwell_time and rest_time must be >= 0 s")
         need(self.record_every >= 1 and self.check_every >= 1, "record_every and check_every must be >= 1")
         need(self.chain_every >= 0, "chain_every must be >= 0 (0: no force chains in the records)")
@@ -129,7 +134,7 @@ def _finish_tablet(run: PressRun, s: ProtocolSettings, h_min: float, label: str,
     if s.dwell_time > 0:
         run.advance(int(round(s.dwell_time / run.sim.dt)), "compaction")
     out.update(unload(run, s.unloading_speed or s.compaction_speed))
-    out.update(eject(run, s.ejection_speed))
+    out.update(eject(run, s.ejection_speed, slide=s.ejection_slide))
     out.update(rest(run, s.rest_time, h_min))
     if snap is not None:
         snap("ejected", run.sim)

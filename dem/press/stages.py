@@ -16,7 +16,7 @@ import numpy as np
 
 from ..walls import Prescribed
 from .records import PressRecorder
-from .tooling import LOWER, UPPER, Tooling
+from .tooling import DIE, LOWER, UPPER, Tooling
 
 
 class ProtocolError(RuntimeError):
@@ -184,17 +184,33 @@ def tablet_extent(sim, tool: Tooling) -> dict:
     return {"thickness": t, "band_thickness": max(t - 2.0 * tool.cup_depth, 0.0), "diameter": d}
 
 
-def eject(run: PressRun, speed: float, clearance: float | None = None) -> dict:
+def eject(run: PressRun, speed: float, clearance: float | None = None, slide: float | None = None) -> dict:
     """Move the upper punch clear, then push the tablet out with the lower punch at ``speed``
     [m s-1] until its rim is ``clearance`` [m] above the die top; records the ejection force
-    (largest lower punch force) [N]."""
+    (largest lower punch force) [N].
+
+    ``slide`` [1]: the length of bore the tablet slides along before its top leaves the die, in
+    tablet thicknesses; None: all of it (from where compaction left the tablet to the die top).
+    With a value the die is first moved down (its top to ``slide`` thicknesses above the
+    tablet's top), which skips the rest of the steady slide: the bore is the same all along its
+    length, so the tablet keeps its state, its wall contacts and their history, and the
+    breakaway and the exit are simulated as before.  It saves the steps of that slide
+    (calibration-scale dies are several tablets tall to hold the loose fill).
+    """
     sim, tool = run.sim, run.tooling
     clearance = float(clearance if clearance is not None else 2.0 * sim.radii.max())
     top = bed_top(sim)
+    die_top = tool.die_height + float(sim.wall_position(DIE)[2])
+    if slide is not None:
+        ext = tablet_extent(sim, tool)
+        shift = die_top - (top + float(slide) * ext["thickness"])
+        if shift > 0.0:
+            sim.set_wall_position(DIE, sim.wall_position(DIE) - (0.0, 0.0, shift))
+            die_top -= shift
     sim.set_wall_position(UPPER, (0.0, 0.0, max(float(sim.wall_position(UPPER)[2]), top)
                                   + tool.die_height + 10 * clearance))  # fmt: skip
     run.move(LOWER, speed)
-    goal = tool.die_height + clearance
+    goal = die_top + clearance
     peak = 0.0
     while float(sim.wall_position(LOWER)[2]) < goal:
         left = int(math.ceil((goal - float(sim.wall_position(LOWER)[2])) / (speed * sim.dt)))

@@ -149,6 +149,7 @@ def test_rerun_resumes_from_the_last_finished_stage(tiny_run, tmp_path):
     (lambda r: r["press"]["tooling"].update(cup_radius="0.1 mm"), "press.tooling.cup_radius"),
     (lambda r: r["press"]["hardness"].update(break_drop=1.5), "press.hardness.break_drop"),
     (lambda r: r["press"].update(mass_scaling=0.5), "press.mass_scaling"),
+    (lambda r: r["press"]["ejection"].update(slide=0), "press.ejection.slide"),
     (lambda r: r["press"].update(force_chain_interval="-1 ms"), "press.force_chain_interval"),
     (lambda r: r.update(duration="1 ms"), "duration"),
     (lambda r: r["press"].update(snapshots=["peak", "middle"]), "press.snapshots[1]"),

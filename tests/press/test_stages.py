@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dem.press.records import PressRecorder
-from dem.press.stages import PressRun, ProtocolError, compact, unload
+from dem.press.stages import PressRun, ProtocolError, bed_top, compact, eject, tablet_extent, unload
 from dem.simulation import Simulation
 
 from .conftest import settled_bed
@@ -89,3 +89,53 @@ def test_branched_tablet_equals_one_compacted_directly(hertz_bed_state, tmp_path
     assert direct.sim.step == branch.sim.step
     assert np.array_equal(direct.sim.positions, branch.sim.positions)
     assert np.array_equal(direct.sim.velocities, branch.sim.velocities)
+
+
+class _LowerForceLog:
+    """A recorder that keeps the lower punch force after every advance (the ejection's curve)."""
+
+    def __init__(self, run):
+        self.run, self.force = run, []
+
+    def record(self, sim, stage):
+        self.force.append(self.run.lower_force())
+
+
+def test_a_shortened_bore_skips_only_the_steady_slide(friction_runs, tmp_path):
+    """eject(slide=1): the die moves down so that its top is one tablet thickness above the
+    tablet, and the bore is the same all along its length, so the ejection is the full one
+    with the middle of the slide cut out: the lower punch forces are bitwise those of the full
+    ejection until the tablet's top comes within a particle diameter of the shortened die's
+    top, and the punch travel is shorter by the die shift."""
+    friction_runs[0.5].sim.save_checkpoint(tmp_path / "peak.nc")
+    run = fresh((tmp_path / "peak.nc", friction_runs[0.5].tooling))  # the fixture stays as it is
+    unload(run, 0.05)
+    path = tmp_path / "unloaded.nc"
+    run.sim.save_checkpoint(path)
+    runs = {}
+    for slide in (None, 1.0):
+        r = fresh((path, run.tooling))
+        r.record_every = 20
+        r.recorder = _LowerForceLog(r)
+        top, thickness = bed_top(r.sim), tablet_extent(r.sim, r.tooling)["thickness"]
+        z0 = float(r.sim.wall_position("lower_punch")[2])
+        res = eject(r, 0.2, slide=slide)
+        runs[slide] = (r, res, top, thickness, z0)
+    full, short = runs[None][0], runs[1.0][0]
+    _, _, top, thickness, z0 = runs[1.0]
+    shift = run.tooling.die_height - (top + thickness)
+    assert shift > 0.3 * run.tooling.die_height  # the case cuts out a third of the slide or more
+    assert float(short.sim.wall_position("die")[2]) == pytest.approx(-shift, rel=1e-12)
+    assert float(full.sim.wall_position("die")[2]) == 0.0
+    # identical until the tablet nears the shortened die's top (thickness - 2 r of lift)
+    same = int((thickness - 2.0 * 2.2e-4) / (0.2 * full.sim.dt * 20))
+    assert same > 10
+    assert full.recorder.force[:same] == short.recorder.force[:same]
+    assert max(full.recorder.force[:same]) > 0  # the breakaway is in the shared part
+    travel = {k: float(r.sim.wall_position("lower_punch")[2]) - z for k, (r, _, _, _, z) in runs.items()}
+    assert travel[None] - travel[1.0] == pytest.approx(shift, abs=0.2 * full.sim.dt * 20)
+    assert short.sim.step - full.sim.step < -0.9 * shift / (0.2 * full.sim.dt)
+    # after the exit both tablets are out of the die, above its top
+    for r, _, _, _, _ in runs.values():
+        die_top = run.tooling.die_height + float(r.sim.wall_position("die")[2])
+        assert float((r.sim.positions[:, 2] - r.sim.radii).min()) > die_top - 1e-12
