@@ -54,11 +54,6 @@ materials:
       press.compaction.branch_pressures: [0.025 MPa, 0.075 MPa]
       press.rest.time: 2.0e-4
       press.hardness.plate_speed: 0.05
-      # eject along one tablet thickness of bore, not the whole 1.2 mm die (dem.press.stages
-      # .eject): the slide was 57 % of a run's time; the ejection forces stay bitwise the same
-      # and the tensile strengths move by -8 % to +9 % (mean -1 %), as much as a 0.1 % change
-      # of the ejection speed moves them (README.md, "Calibration workflow", 2026-12-24)
-      press.ejection.slide: 1.0
       # the calibration reads loads, geometry and tablets: force chains on every 5th record only
       press.force_chain_interval: 1.0e-3
     parameters:

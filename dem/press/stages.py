@@ -192,10 +192,13 @@ def eject(run: PressRun, speed: float, clearance: float | None = None, slide: fl
     ``slide`` [1]: the length of bore the tablet slides along before its top leaves the die, in
     tablet thicknesses; None: all of it (from where compaction left the tablet to the die top).
     With a value the die is first moved down (its top to ``slide`` thicknesses above the
-    tablet's top), which skips the rest of the steady slide: the bore is the same all along its
+    tablet's top), which cuts out the rest of the slide: the bore is the same all along its
     length, so the tablet keeps its state, its wall contacts and their history, and the
-    breakaway and the exit are simulated as before.  It saves the steps of that slide
-    (calibration-scale dies are several tablets tall to hold the loose fill).
+    breakaway and the exit are simulated as before; it saves the steps of that slide
+    (calibration-scale dies are several tablets tall to hold the loose fill).  What the slide
+    itself does to the tablet is left out: a weak calibration tablet (0.025 MPa) that the full
+    slide damaged came out nearly twice as strong (README.md, "Press runs"), so it is off by
+    default.
     """
     sim, tool = run.sim, run.tooling
     clearance = float(clearance if clearance is not None else 2.0 * sim.radii.max())
