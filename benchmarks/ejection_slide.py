@@ -59,10 +59,13 @@ def run_pair(jobs: list[tuple[str, Path, Path]]) -> dict:
     for name, cfg, out in jobs:
         cmd = [sys.executable, "-m", "dem", "press", str(cfg), "-o", str(out), "-q", "--threads", "1"]
         procs.append((name, time.perf_counter(), subprocess.Popen(cmd, cwd=ROOT)))
-    for name, t0, p in procs:
-        if p.wait() not in (0, 3):
-            raise SystemExit(f"{name}: tabletdem press exited with {p.returncode}")
-        walls[name] = time.perf_counter() - t0
+    while len(walls) < len(procs):  # each run's own wall time, whichever ends first
+        for name, t0, p in procs:
+            if name not in walls and p.poll() is not None:
+                if p.returncode not in (0, 3):
+                    raise SystemExit(f"{name}: tabletdem press exited with {p.returncode}")
+                walls[name] = time.perf_counter() - t0
+        time.sleep(0.2)
     return walls
 
 
