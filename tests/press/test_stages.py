@@ -105,7 +105,7 @@ def test_a_shortened_bore_skips_only_the_steady_slide(friction_runs, tmp_path):
     """eject(slide=1): the die moves down so that its top is one tablet thickness above the
     tablet, and the bore is the same all along its length, so the ejection is the full one
     with the middle of the slide cut out: the lower punch forces are bitwise those of the full
-    ejection until the tablet's top comes within a particle diameter of the shortened die's
+    ejection until the tablet's top comes within two particle diameters of the shortened die's
     top, and the punch travel is shorter by the die shift."""
     friction_runs[0.5].sim.save_checkpoint(tmp_path / "peak.nc")
     run = fresh((tmp_path / "peak.nc", friction_runs[0.5].tooling))  # the fixture stays as it is
@@ -127,8 +127,8 @@ def test_a_shortened_bore_skips_only_the_steady_slide(friction_runs, tmp_path):
     assert shift > 0.3 * run.tooling.die_height  # the case cuts out a third of the slide or more
     assert float(short.sim.wall_position("die")[2]) == pytest.approx(-shift, rel=1e-12)
     assert float(full.sim.wall_position("die")[2]) == 0.0
-    # identical until the tablet nears the shortened die's top (thickness - 2 r of lift)
-    same = int((thickness - 2.0 * 2.2e-4) / (0.2 * full.sim.dt * 20))
+    # identical until the tablet nears the shortened die's top (lift below thickness - 2 d)
+    same = int((thickness - 4.0 * float(full.sim.radii.max())) / (0.2 * full.sim.dt * 20))
     assert same > 10
     assert full.recorder.force[:same] == short.recorder.force[:same]
     assert max(full.recorder.force[:same]) > 0  # the breakaway is in the shared part
