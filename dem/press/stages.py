@@ -70,7 +70,10 @@ def bed_top(sim) -> float:
 def settle(run: PressRun, energy_ratio: float = 1e-3, max_time: float = 0.05,
            chunk: int | None = None) -> dict:  # fmt: skip
     """Let the filled die settle under gravity until the kinetic energy is below
-    ``energy_ratio`` x sum(m g d) (the work of lifting every particle by its own diameter).
+    ``energy_ratio`` x :func:`lift_energy` (the work of lifting every particle, or every rigid
+    body, by its own diameter), and not before the highest particle could have fallen onto the
+    lower punch (:func:`free_fall_time`): particles released at rest have little kinetic energy
+    at first, and a bed that has not yet moved is not a settled one.
 
     Raises ProtocolError after ``max_time`` [s] of settling.
     """
@@ -78,19 +81,43 @@ def settle(run: PressRun, energy_ratio: float = 1e-3, max_time: float = 0.05,
     g = float(np.linalg.norm(sim.gravity))
     if not g > 0:
         raise ProtocolError("settling needs gravity; set gravity > 0 m s-2 or skip the fill stage")
-    scale = float((sim.masses * g * 2.0 * sim.radii).sum())
+    scale = lift_energy(sim, g)
     t0 = sim.time
+    t_fall = free_fall_time(sim, run.tooling, g)
     chunk = int(chunk or run.record_every)
     while True:
         run.advance(chunk, "fill")
         ke = sim.kinetic_energy()
-        if ke < energy_ratio * scale and sim.time - t0 > 10 * chunk * sim.dt:
+        waited = sim.time - t0
+        if ke < energy_ratio * scale and waited > 10 * chunk * sim.dt and waited >= t_fall:
             break
-        if sim.time - t0 > max_time:
+        if waited > max_time:
             raise ProtocolError(f"fill: kinetic energy {ke:.3e} J still above {energy_ratio:g} x "
                                 f"{scale:.3e} J after {max_time:g} s of settling; raise "
                                 "fill.max_time or lower the fill height")  # fmt: skip
     return {"settle_time": sim.time - t0, "bed_top": bed_top(sim)}
+
+
+def lift_energy(sim, g: float) -> float:
+    """Work [J] of lifting every particle by its own diameter against gravity ``g`` [m s-2]:
+    sum m g d.  In a run of rigid bodies each body counts once, with its mass and the diameter
+    of its bounding sphere about the centre of mass (the members carry the body's mass, so a sum
+    over members would count a body once per member)."""
+    bodies = getattr(sim, "bodies", None)
+    if bodies is None or not bodies.n_bodies:
+        return float((sim.masses * g * 2.0 * sim.radii).sum())
+    reach = np.linalg.norm(bodies.member_offset, axis=1) + bodies.member_radius
+    extent = np.zeros(bodies.n_bodies)
+    np.maximum.at(extent, bodies.member_body, reach)
+    return float((bodies.mass * g * 2.0 * extent).sum())
+
+
+def free_fall_time(sim, tooling: Tooling, g: float) -> float:
+    """Time [s] the highest particle needs to fall from rest onto the lower punch's deepest
+    point under gravity ``g`` [m s-2] (0 when nothing is above it)."""
+    floor = float(sim.wall_position(LOWER)[2]) - float(tooling.cup_depth)
+    height = float((sim.positions[:, 2] - sim.radii).max()) - floor
+    return math.sqrt(2.0 * height / g) if height > 0 else 0.0
 
 
 def compact(run: PressRun, speed: float, target_thickness: float | None = None,
