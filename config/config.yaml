@@ -67,9 +67,10 @@ materials:
 # chosen parameters of pgs (MCC, the PGS-MCC pair and the bonds, not calibrated here, keep the
 # blend template's values): 1 mixture + 4 primary shapes + 4 cluster shapes, 2 seeds each = 18
 # press runs of 150-550 primaries (granules of 25 um primaries in a 0.6 mm die, one tablet at
-# the template's 0.125 MPa, no ejection/rest, the hardness test straight from the die). This
-# scale cannot resolve small differences (two replicates, a few granules): 'inconclusive' rows
-# are expected, and config/paper.yaml is the real test. Every other key: the schema's defaults.
+# the template's 0.125 MPa, ejected through a one-thickness bore and rested 0.2 ms before the
+# hardness test). This scale cannot resolve small differences (two replicates, a few granules):
+# 'inconclusive' rows are expected, and config/paper.yaml is the real test. Every other key: the
+# schema's defaults.
 studies:
   enabled: true
   seeds: [1, 2]

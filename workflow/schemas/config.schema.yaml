@@ -226,9 +226,12 @@ properties:
       eject:
         type: boolean
         description: >
-          Eject the tablet and let it rest before the hardness test (false: from the die straight
-          onto the plates, an instantaneous ejection, to save run time at small scales).
-        default: false
+          Eject the tablet and let it rest before the hardness test (with the default press
+          overrides through a one-thickness bore, press.ejection.slide 1, and a 0.2 ms rest).
+          false: from the die straight onto the plates; the tablet then springs out radially
+          (0.2-1.7 % of its diameter in the calibration runs) into plates set 0.05 primary radii
+          away, and the first force samples are its spring-back, not the test's load.
+        default: true
       frame_every:
         type: integer
         minimum: 1
@@ -258,10 +261,11 @@ properties:
         description: >
           Overrides of every study run (calibration.dem_config paths, SI values): one tablet, a
           quicker settling criterion, a finer record interval (the stage detection of F1), the
-          calibration's plate speed, and the engine's overlap guard at 0.7 (the blend
+          calibration's plate speed, an ejection through one tablet thickness of bore and the
+          calibration's 0.2 ms rest (see eject), and the engine's overlap guard at 0.7 (the blend
           template's): at a calibrated point of soft, sticky particles a primary of a cylinder
           granule reached 50 % of its radius, which stops the run, not a numerical blow-up.
-        default: {"press.compaction.branch_pressures": [], "press.fill.energy_ratio": 0.01, "press.record_interval": 5.0e-5, "press.hardness.plate_speed": 0.05, "numerics.max_overlap_fraction": 0.7}
+        default: {"press.compaction.branch_pressures": [], "press.fill.energy_ratio": 0.01, "press.record_interval": 5.0e-5, "press.hardness.plate_speed": 0.05, "press.ejection.slide": 1.0, "press.rest.time": 2.0e-4, "numerics.max_overlap_fraction": 0.7}
       mixture:
         type: object
         description: Study 1, PGS and MCC granules mixed in one die.
