@@ -12,7 +12,10 @@ steps from theta0 within the bounds.  Statistics per draw: chi2_0, per-segment s
 chi2 ``(chi2_s - n_s) / sqrt(2 n_s)`` and their max, the one-sided scores t_k of the
 candidates, their max over testable candidates, and ``max_k LR*_k`` with the one-step
 (score) approximation ``LR_k = max(t_k, 0)^2``, exact for a model linear in theta and phi_k
-(or in phi_k^2 for variance-kind effects).
+(or in phi_k^2 for variance-kind effects); and the held-out chi2 of the refit in the draw's own
+Sigma (:func:`~calibration.discrepancy.gap.heldout_chi2`), the null of rule (f).  That null is
+the base model's: rule (f) asks it of the extended model, which fits one strength more, but
+the held-out entries are in neither fit and both count their fitted parameters' uncertainty.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import numpy as np
 from scipy.linalg import cholesky
 
 from calibration.discrepancy.fit import FitResult, Problem, projector_basis
+from calibration.discrepancy.gap import heldout_chi2
 from calibration.discrepancy.noise import Whitener, measurement_covariance, model_part, total_covariance
 
 BOOTSTRAP_DEFAULTS = {"B": 200, "refit_steps": 3}
@@ -37,6 +41,7 @@ class Null:
     max_score: np.ndarray  # (B,)
     max_lr: np.ndarray  # (B,)
     fnorm: np.ndarray | None = None  # (B, K) |F_k| per probe step in each draw's whitening
+    heldout: np.ndarray | None = None  # (B,) held-out chi2 of the refit (rule (f)'s null)
 
     @staticmethod
     def pvalue(null: np.ndarray, observed: float) -> float:
@@ -101,6 +106,7 @@ def bootstrap_null(
     seg = np.empty((B, len(order)))
     sc = np.zeros((B, len(fps)))
     fn = np.zeros((B, len(fps)))
+    ho = np.zeros(B)
     for b in range(B):
         rows = np.repeat(base.m[None, :], n_rep, axis=0)
         rows[:, est] += rng.standard_normal((n_rep, len(est))) @ C.T
@@ -122,6 +128,7 @@ def bootstrap_null(
         z = W(y - m)
         chi2[b] = z @ z
         seg[b] = segment_stats(z, segs, order)
+        ho[b] = heldout_chi2(y, m, sig, lay, Jraw, np.linalg.pinv(J.T @ J))[0]
         if raws:
             Q = projector_basis(J)
             F = G - Q @ (Q.T @ G)
@@ -131,4 +138,4 @@ def bootstrap_null(
     tsc = sc[:, testable] if testable.any() else np.zeros((B, 1))
     max_score = tsc.max(axis=1)
     max_lr = (np.maximum(tsc, 0.0) ** 2).max(axis=1)
-    return Null(chi2, seg, order, sc, max_score, max_lr, fn)
+    return Null(chi2, seg, order, sc, max_score, max_lr, fn, ho)

@@ -12,12 +12,14 @@ Naming, with ``k*`` the testable candidate of largest ``LR``:
     (``LR_k* >`` 2.706, the 95 % point of the boundary mixture 1/2 chi2_0 + 1/2 chi2_1);
 (c) held-out improvement: one-sided p < ``heldout_alpha`` and the held-out whitened SSE drops;
 (f) held-out adequacy (off by default, ``adequacy_alpha`` 0): what k* leaves on the held-out
-    entries is noise, chi2 p >= ``adequacy_alpha`` (the fitted parameters' uncertainty
-    counted): a mimic from the library closes part of a gap that an effect outside it made
-    (measured with the segment-factor correlation: particle friction 0.6, outside the library,
-    named rolling resistance with 16 % of the held-out gap closed and held-out chi2 p 0.011
-    after); at 0.05 it also costs 2-3 of 15 correct names at 3x the MDE on the analytic
-    benchmark, whose held-out chi2 is not calibrated (a Sigma from six replicates);
+    entries is noise, p >= ``adequacy_alpha`` for the held-out chi2 with the fitted parameters'
+    uncertainty counted, p from the bootstrap null of that chi2 (each draw with its own
+    re-estimated Sigma; ``gap.heldout_adequacy``; the chi2 tail is reported as ``p_chi2``): a
+    mimic from the library closes part of a gap that an effect outside it made (measured with
+    the segment-factor correlation: particle friction 0.6, outside the library, named rolling
+    resistance with 16 % of the held-out gap closed and held-out chi2 p 0.011 after).  With
+    the chi2 tail, whose reference ignores that Sigma comes from a few replicates, rule (f) at
+    0.05 cost 2-3 of 15 correct names at 3x the MDE on the analytic benchmark;
 (d) margin >= ``margin`` (default 6) over the runner-up (the fitted candidate of next largest
     LR), measured in the encompassing model: ``chi2(runner-up) - chi2(k*, runner-up)``, the
     evidence for k* given the runner-up.  (The plain difference ``LR_k* - LR_2nd`` of §4.6 grows

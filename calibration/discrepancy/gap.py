@@ -79,19 +79,34 @@ def heldout_improvement(y, m0, mk, sigma, layout) -> dict:
     return {"T": t, "p": float(norm.sf(t)), "dSSE": dsse}
 
 
-def heldout_adequacy(y, m, sigma, layout, jac=None, cov_u=None) -> dict:
-    """Rule (f): is what the fitted model ``m`` leaves on the held-out entries noise?  The held-out
-    entries are in no fit, so ``r = y - m`` there has covariance ``Sigma_h + J_h Cov(u) J_h^T``
-    (``jac``: ``dm/du`` (n_obs, n_par) at the fit, ``cov_u``: the fit's ``(J^T J)^-1``; without
-    them Sigma_h alone) and ``r^T S^-1 r ~ chi2_n``; ``p`` its upper tail, ``R`` the RMS of the
-    whitened r."""
+def heldout_chi2(y, m, sigma, layout, jac=None, cov_u=None) -> tuple[float, int]:
+    """``(r^T S^-1 r, n)`` on the held-out entries: ``r = y - m`` there, ``S = Sigma_h + J_h Cov(u)
+    J_h^T`` (``jac``: ``dm/du`` (n_obs, n_par) at the fit, ``cov_u``: the fit's ``(J^T J)^-1``;
+    without them Sigma_h alone); ``(0, 0)`` with nothing held out."""
     idx = np.flatnonzero(layout.heldout != "")
     if idx.size == 0:
-        return {"R": None, "n": 0, "p": None}
+        return 0.0, 0
     S = np.asarray(sigma, float)[np.ix_(idx, idx)]
     if jac is not None and cov_u is not None:
         Jh = np.asarray(jac, float)[idx]
         S = S + Jh @ np.asarray(cov_u, float) @ Jh.T
     z = Whitener(S)(np.asarray(y - m, float)[idx])
-    q = float(z @ z)
-    return {"R": float(np.sqrt(q / idx.size)), "n": int(idx.size), "p": float(chi2.sf(q, idx.size))}
+    return float(z @ z), int(idx.size)
+
+
+def heldout_adequacy(y, m, sigma, layout, jac=None, cov_u=None, null=None) -> dict:
+    """Rule (f): is what the fitted model ``m`` leaves on the held-out entries noise?  The held-out
+    entries are in no fit, so ``q = r^T S^-1 r`` (:func:`heldout_chi2`) is chi2_n when Sigma is
+    known; ``p_chi2`` is that upper tail.  Sigma estimated from a few replicates makes q heavier
+    tailed, so with ``null`` (the bootstrap draws of q under the base fit, each with its own
+    re-estimated Sigma: ``Null.heldout``) ``p`` is the bootstrap p-value, else ``p_chi2``.
+    ``R`` is the RMS of the whitened r."""
+    q, n = heldout_chi2(y, m, sigma, layout, jac, cov_u)
+    if n == 0:
+        return {"R": None, "n": 0, "p": None, "p_chi2": None, "null": None}
+    p_chi2 = float(chi2.sf(q, n))
+    if null is not None and len(null):
+        p, kind = float((1 + np.sum(np.asarray(null) >= q)) / (len(null) + 1)), "bootstrap"
+    else:
+        p, kind = p_chi2, "chi2"
+    return {"R": float(np.sqrt(q / n)), "n": n, "p": p, "p_chi2": p_chi2, "null": kind}

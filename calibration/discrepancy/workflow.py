@@ -253,6 +253,11 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         "sigma": sigma,
         "problem": problem,
         "null_p": {"chi2": p_chi2, "max_segment": p_seg},
+        # rule (f)'s statistic for the base fit itself: its p-values are uniform when nothing is
+        # missing and the bootstrap null is right
+        "heldout_base": heldout_adequacy(
+            y, base.m, sigma, layout, base.dm_du, np.linalg.pinv(base.J.T @ base.J), null.heldout
+        ),
     }
     if not detected:
         out.update(
@@ -292,7 +297,8 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         except np.linalg.LinAlgError:
             se = math.inf
         ho = heldout_improvement(y, base.m, ext.m, sigma, layout)
-        ade = heldout_adequacy(y, ext.m, sigma, layout, ext.dm_du, np.linalg.pinv(ext.J.T @ ext.J))
+        cov_ext = np.linalg.pinv(ext.J.T @ ext.J)
+        ade = heldout_adequacy(y, ext.m, sigma, layout, ext.dm_du, cov_ext, null.heldout)
         row = table[f.name]
         row.update(
             fitted=True,

@@ -126,3 +126,26 @@ def test_heldout_adequacy_is_the_chi2_tail():
     n = len(idx)
     b = heldout_adequacy(y, m, sigma, lay, np.ones((lay.n_obs, 1)), np.array([[0.5]]))
     assert b["p"] == pytest.approx(chi2.sf(9 * n / (4 + 0.5 * n), n), rel=1e-9)
+
+
+def test_heldout_adequacy_with_a_null_is_its_bootstrap_pvalue():
+    """With the bootstrap draws of the held-out chi2, p = (1 + #{q* >= q}) / (B + 1); p_chi2 keeps
+    the chi2 tail."""
+    from scipy.stats import chi2
+
+    from calibration.discrepancy.gap import heldout_adequacy
+
+    cs = synthesize({}, seed=5, n_load=200, n_unload=100)
+    lay = Layout.from_measured(cs)
+    idx = np.flatnonzero(lay.heldout != "")
+    n = len(idx)
+    sigma = np.eye(lay.n_obs)
+    y, m = np.zeros(lay.n_obs), np.zeros(lay.n_obs)
+    y[idx] = 1.2  # q = 1.44 n
+    q = 1.44 * n
+    null = np.array([0.5 * q, 0.9 * q, 1.1 * q, 2.0 * q, 3.0 * q])  # 3 of 5 at or above q
+    a = heldout_adequacy(y, m, sigma, lay, null=null)
+    assert a["null"] == "bootstrap" and a["p"] == pytest.approx(4 / 6, rel=1e-12)
+    assert a["p_chi2"] == pytest.approx(chi2.sf(q, n), rel=1e-12)
+    b = heldout_adequacy(y, m, sigma, lay)
+    assert b["null"] == "chi2" and b["p"] == b["p_chi2"]

@@ -185,3 +185,17 @@ def test_model_covariance_enters_sigma(none_batch):
     v = _run({}, seed=100, model=ToyCompaction(model_sd=sd))
     assert v["iterations"][0]["chi2"] < none_batch[0]["iterations"][0]["chi2"]
     assert np.all(np.array(v["vectors"]["sd"]) >= np.array(none_batch[0]["vectors"]["sd"]) - 1e-15)
+
+
+def test_heldout_adequacy_null_is_calibrated_under_none(none_batch):
+    """Rule (f)'s bootstrap p-value of the base fit's held-out chi2 (each draw with its own
+    re-estimated Sigma) is uniform on no-effect data; the chi2-tail p of the same statistic is
+    reported beside it."""
+    ho = [v["iterations"][0]["heldout_base"] for v in none_batch]
+    assert all(h["null"] == "bootstrap" and h["n"] > 0 for h in ho)
+    p = np.array([h["p"] for h in ho])
+    assert kstest(p, "uniform").pvalue > 0.01
+    # at most 2 of 10 below 0.05 (P = 0.99 at a true 5 %); the chi2 tail of the same batch had 3
+    # (0.006, 0.021, 0.022: the Sigma of six replicates makes the statistic heavier tailed)
+    assert np.sum(p < 0.05) <= binom.ppf(0.99, len(p), 0.05)
+    assert all(0.0 <= h["p_chi2"] <= 1.0 for h in ho)
