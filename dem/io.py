@@ -17,6 +17,7 @@ position, velocity,                 (particle, xyz)             m, m s-1,
 angular_velocity                                                rad s-1
 radius, mass, species               (particle)                  m, kg, 1
 cluster (configs with clusters)     (particle)                  1
+body (multisphere runs)             (particle)                  1
 density, shear_modulus,             (species_name)              kg m-3, Pa,
 poisson_ratio                                                   1
 wall_type                           (wall)                      (string)
@@ -123,8 +124,17 @@ def run_dataset(sim, cfg, history: str | None = None) -> xr.Dataset:
                      {"long_name": long_name, "units": units})  # fmt: skip
     data["radius"] = (("particle",), np.asarray(sim.radii, float),
                       {"long_name": "particle radius", "units": "m"})
-    data["mass"] = (("particle",), np.asarray(sim.masses, float),
-                    {"long_name": "particle mass", "units": "kg"})
+    bodies = getattr(sim, "bodies", None)
+    if bodies is not None and bodies.n_bodies:
+        # members carry their body's mass (the engine's contact mass); sum over unique bodies
+        data["mass"] = (("particle",), np.asarray(sim.masses, float), {
+            "long_name": "mass of the particle's rigid body (each member of a body carries the "
+                         "body's mass; total mass: sum over unique values of body)", "units": "kg"})
+        data["body"] = (("particle",), np.asarray(bodies.member_body, np.int32),
+                        {"long_name": "rigid multisphere body of the particle", "units": "1"})
+    else:
+        data["mass"] = (("particle",), np.asarray(sim.masses, float),
+                        {"long_name": "particle mass", "units": "kg"})
     data["species"] = (("particle",), np.asarray(sim.species, np.int32), {
         "long_name": "particle species (index into species_name)", "units": "1",
         "flag_values": np.arange(len(species_names), dtype=np.int32),

@@ -189,3 +189,33 @@ def test_compaction_example_end_to_end(tmp_path):
     assert float(fz.max()) > 1e-3  # compacted: mN on the upper punch
     assert float(fz[-1]) == 0.0  # unloaded
     assert float(ds["coordination_number"][-1]) > 4.0
+
+
+def test_multisphere_run_file_names_each_members_body(tiny, tmp_path):
+    """In a run of rigid bodies every member carries its body's mass (the engine's contact
+    mass), so the run file also writes ``body``: per body the mass is density x the union
+    volume of its two overlapping spheres (2 V - lens, V_lens = pi (4r + d)(2r - d)^2 / 12;
+    the body's mass is integrated on a grid, stated accuracy 5e-4), and the plain sum over
+    particles counts each body twice."""
+    from dem.materials import Interaction, Material
+    from dem.multisphere import MultisphereShape
+    from dem.rigid_bodies import RigidBodies
+    from dem.simulation import Simulation
+
+    r, rho, n = 0.1e-3, 1500.0, 3
+    shape = MultisphereShape.dual(r, 0.3)
+    d = 2.0 * r * (1.0 - 0.3)
+    body_mass = rho * (2.0 * 4.0 / 3.0 * np.pi * r**3 - np.pi * (4 * r + d) * (2 * r - d) ** 2 / 12.0)
+    centres = np.array([[0.0, 0.0, 1e-3], [0.0, 0.0, 2e-3], [0.0, 0.0, 3e-3]])
+    quats = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+    rb = RigidBodies.from_shapes([shape], np.zeros(n, int), centres, quats, np.zeros(n, int), [rho])
+    mat = Material("grain", rho, 1e7, 0.3, Interaction())
+    cfg = load_config(tiny)
+    sim = Simulation.from_bodies(rb, [mat], walls=cfg.walls, time_step=1e-7, gravity=(0, 0, 0))
+    ds = io.run_dataset(sim, cfg)
+    assert ds["body"].values.tolist() == [0, 0, 1, 1, 2, 2]
+    per_body = ds["mass"].groupby(ds["body"]).first()
+    np.testing.assert_allclose(per_body, body_mass, rtol=5e-4)
+    assert float(ds["mass"].sum()) == pytest.approx(2 * n * body_mass, rel=5e-4)
+    assert "body" not in io.run_dataset(build_simulation(cfg), cfg)
+    assert ds["body"].attrs["units"] == "1"
