@@ -62,20 +62,27 @@ materials:
       - {name: bond_critical_normal_stress, low: 1.0e+3, high: 1.0e+4, units: Pa, scale: log,
          target: particles.bonds.critical_normal_stress, description: granule bond tensile strength (both)}
 # The source study's studies at full size (issue #7): the templates' scale (22 um primaries in
-# 0.15 mm granules, a 1.2 mm die, 20 granules; the special-primary study 12 granules of
-# multisphere bodies), ejection and rest before the hardness test, five replicate seeds:
-# 45 press runs of ~3,000 primaries (~5-10 min each on one core, about 5 core-hours). The F6
-# equivalence margin is fixed here, before the runs.
+# 0.15 mm granules, a 1.2 mm die, 20 granules; the special-primary study 16 granules of
+# multisphere bodies; the cluster-shape study 10 granules in a 0.8 mm die), ejection through a
+# one-thickness bore and the template's rest before the hardness test, five replicate seeds:
+# 45 press runs. The F6 equivalence margin is fixed here, before the runs.
+# - clusters: the cube, cylinder and 60-degree rhombohedron granules of the 0.15 mm sphere's
+#   volume do not fit ten to the 0.8 mm die by their bounding spheres (15 of 15 runs failed to
+#   place, 2026-12-25), so they are placed by their primaries (placement: primaries).
+# - particles: 12 granules gave a tablet 2.8 primary diameters thick at its thinnest; 16.
+# - press.ejection.slide 1: a full ejection slides 1.2 mm at the template's 0.1 m/s, half the
+#   cost of a cluster run, and the default studies' one-thickness bore ejects the tablet too.
 studies:
   enabled: true
   seeds: [1, 2, 3, 4, 5]
   eject: true
   scale: {die_diameter: 1.2e-3, die_height: 1.4e-3, fill_height: 1.3e-3, outer_size: 1.5e-4,
           primary_radius: 2.2e-5, target_solid_fraction: 0.45}  # all four shapes reach 0.49
-  press: {"press.compaction.branch_pressures": [], "press.record_interval": 5.0e-5}
+  press: {"press.compaction.branch_pressures": [], "press.record_interval": 5.0e-5,
+          "press.ejection.slide": 1.0}
   mixture: {granules: 20, pgs_fraction: 0.5}
-  particles: {granules: 12}
-  clusters: {granules: 10, rhombohedron_angle: 60}   # bounding spheres of cubes and rhombohedra fill more of the die
+  particles: {granules: 16}
+  clusters: {granules: 10, rhombohedron_angle: 60, die_diameter: 8.0e-4, placement: primaries}
   findings: {alpha: 0.05, equivalence_margin: 0.2, broken_fraction: 0.1}
 # Discrepancy workflow at the calibration scale of config/discrepancy/pgs.yaml (14 granules, 700
 # primaries), on the bundled SYNTHETIC set with die-wall friction 0.3 hidden (22 um primaries).

@@ -31,9 +31,14 @@ lattice                  ``{count: [nx, ny, nz], spacing: length or 3,      one 
                          origin: [x, y, z] (default 0)}``: centres at
                          origin + (i sx, j sy, k sz)
 random                   ``{count, cylinder_radius, z_min, z_max,          one of the three
-                         center: [x, y]}``: clusters at random, their
-                         bounding spheres apart, in random orientations
-                         (die filling); reproducible from ``seed``
+                         center: [x, y], overlap_check}``: clusters at
+                         random in random orientations (die filling),
+                         reproducible from ``seed``; ``overlap_check``
+                         ``bounding_sphere`` (default: bounding spheres
+                         apart and inside) or ``primaries`` (no primary
+                         overlaps another cluster's or leaves the
+                         cylinder: elongated and flat clusters pack
+                         closer)
 bonds                    mapping (below)                                    required
 =======================  =================================================  ===============
 
@@ -70,7 +75,7 @@ BOND_KEYS = (
     "radius_multiplier", "damping_ratio", "weibull_modulus",
 )  # fmt: skip
 LATTICE_KEYS = ("count", "spacing", "origin")
-RANDOM_KEYS = ("count", "cylinder_radius", "z_min", "z_max", "center")
+RANDOM_KEYS = ("count", "cylinder_radius", "z_min", "z_max", "center", "overlap_check")
 _POS = (0.0, INF, False, False)
 
 
@@ -154,7 +159,8 @@ def _random_placement(blk: _Block):
     z_min = rb.quantity("z_min", "length", unit="m")
     z_max = rb.quantity("z_max", "length", rng=(z_min, INF, False, False), unit="m")
     center = rb.vector("center", "length", n=2, default=(0.0, 0.0))
-    return count, radius, (z_min, z_max), np.array([center[0], center[1], 0.0]), rb
+    check = rb.choice("overlap_check", ("bounding_sphere", "primaries"), default="bounding_sphere")
+    return count, radius, (z_min, z_max), np.array([center[0], center[1], 0.0]), rb, check
 
 
 def _place_random(clusters, placement, seed, blk):
@@ -165,15 +171,61 @@ def _place_random(clusters, placement, seed, blk):
 
     from .press.filling import place_spheres
 
-    count, radius, (z_min, z_max), axis, rb = placement
-    bound = np.array([float(np.max(np.linalg.norm(c.positions, axis=1) + c.radii)) for c in clusters])
-    try:
-        centres = place_spheres(np.random.default_rng([seed, count]), bound, radius, z_min, z_max) + axis
-    except ValueError as err:
-        raise ConfigError(f"'{rb.path}': {err}", rb.path) from None
+    count, radius, (z_min, z_max), axis, rb, check = placement
     turned = [c.positions @ Rotation.random(random_state=np.random.default_rng([seed, k, 1])).as_matrix().T
               for k, c in enumerate(clusters)]  # fmt: skip
+    try:
+        if check == "primaries":
+            centres = place_clusters(np.random.default_rng([seed, count, 2]), turned,
+                                     [c.radii for c in clusters], radius, z_min, z_max) + axis  # fmt: skip
+        else:
+            bound = np.array([float(np.max(np.linalg.norm(c.positions, axis=1) + c.radii)) for c in clusters])
+            centres = place_spheres(np.random.default_rng([seed, count]), bound, radius, z_min, z_max) + axis
+    except ValueError as err:
+        raise ConfigError(f"'{rb.path}': {err}", rb.path) from None
     return turned, centres
+
+
+def place_clusters(rng, offsets, radii, cylinder_radius: float, z_min: float, z_max: float,
+                   max_attempts: int = 400) -> np.ndarray:  # fmt: skip
+    """Random sequential placement of rigid clusters (primary ``offsets`` (n_k, 3) [m] from each
+    centre, ``radii`` (n_k,) [m]), largest bounding radius first, inside a cylinder about the z
+    axis between ``z_min`` and ``z_max`` [m]: a centre is accepted when every primary lies inside
+    the cylinder and overlaps no primary of a cluster already placed.  Returns the centres
+    (k, 3) [m] in the order given; raises ValueError naming the count placed."""
+    from scipy.spatial import cKDTree
+
+    pairs = list(zip(offsets, radii, strict=True))
+    bound = np.array([float(np.max(np.linalg.norm(x, axis=1) + r)) for x, r in pairs])
+    order = np.argsort(-bound, kind="stable")
+    centres = np.zeros((len(offsets), 3))
+    px, pr, tree = np.zeros((0, 3)), np.zeros(0), None
+    for n, k in enumerate(order):
+        x, r = np.asarray(offsets[k], float), np.asarray(radii[k], float)
+        lo, hi = z_min + float(np.max(r - x[:, 2])), z_max - float(np.max(x[:, 2] + r))
+        if hi < lo:
+            tall = float(np.ptp(x[:, 2])) + 2 * float(r.max())
+            raise ValueError(f"a cluster {tall:g} m tall does not fit in the fill height {z_max - z_min:g} m")
+        for _ in range(max_attempts):
+            rho, phi = cylinder_radius * np.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * np.pi)
+            c = np.array([rho * np.cos(phi), rho * np.sin(phi), rng.uniform(lo, hi)])
+            p = x + c
+            if np.any(np.hypot(p[:, 0], p[:, 1]) + r > cylinder_radius):
+                continue
+            if tree is not None:
+                near = tree.query_ball_point(p, r + float(pr.max()))
+                if any(j and np.any(np.linalg.norm(px[j] - p[i], axis=1) < pr[j] + r[i])
+                       for i, j in enumerate(near)):  # fmt: skip
+                    continue
+            centres[k] = c
+            px, pr = np.concatenate([px, p]), np.concatenate([pr, r])
+            tree = cKDTree(px)
+            break
+        else:
+            raise ValueError(f"placed only {n} of {len(offsets)} clusters without primary overlap after "
+                             f"{max_attempts} attempts for the next; raise z_max (fill height now "
+                             f"{z_max - z_min:g} m) or place fewer")  # fmt: skip
+    return centres
 
 
 def _centres(blk: _Block):

@@ -174,6 +174,8 @@ def case_config(study: str, case: str, template: dict, settings: dict, values: d
             "z_min": "0 m",
             "z_max": f"{max(scale['fill_height'], 2.05 * r_bound):.6g} m",
         }
+        if sub.get("placement", "bounding_sphere") != "bounding_sphere":
+            b["random"]["overlap_check"] = sub["placement"]
         cfg["particles"] = [b]
         if study == "clusters":  # the block's own random placement: a seed that places them all
             return _placeable(_apply_calibrated(cfg, values), seed, scale["die_height"])

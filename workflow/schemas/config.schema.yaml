@@ -314,6 +314,15 @@ properties:
               the granule volume reaches 0.27 mm from its centre (its long diagonal), and no four
               of them fit without overlap of their bounding spheres in the 0.6 mm die.
             default: 80.0
+          placement:
+            type: string
+            enum: [bounding_sphere, primaries]
+            description: >
+              How the die fill places the granules: bounding spheres apart (the default), or
+              no primary overlapping another granule's (dem/config_clusters.py, random
+              overlap_check). Ten cube, cylinder or 60-degree rhombohedron granules of the
+              0.15 mm sphere's volume do not fit a 0.8 mm die by their bounding spheres.
+            default: bounding_sphere
           overrides: {type: object, description: Further overrides of this study's configs., default: {}}
       findings:
         type: object
