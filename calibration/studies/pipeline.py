@@ -19,11 +19,19 @@ from .runner import run_case
 
 __all__ = ["run_study_case", "study_findings"]
 
-SCALE_NOTE = (
-    "Scale: every case is one small press run per seed (a few hundred primaries, short "
-    "schedule); with so few replicates and primaries only large effects are resolved: "
-    "'inconclusive' means the data cannot decide, and config/paper.yaml is the real test."
-)
+def scale_note(ok: dict) -> str:
+    """The report's scale line from the finished runs ``{(study, case, seed): dataset}``: primaries
+    (member spheres for multisphere granules) and seeds per study."""
+    parts = []
+    for study in sorted({k[0] for k in ok}):
+        n = [int(ds.sizes.get("particle", 0)) for k, ds in ok.items() if k[0] == study]
+        seeds = len({k[2] for k in ok if k[0] == study})
+        parts.append(f"{study} {min(n):,}-{max(n):,} spheres, {seeds} seed{'s' if seeds != 1 else ''}")
+    return (
+        "Scale: one press run per case and seed (" + "; ".join(parts) + "); with few replicates only "
+        "large effects are resolved: 'inconclusive' means the data cannot decide."
+    )
+
 
 
 def run_study_case(
@@ -76,7 +84,7 @@ def study_findings(runs, config: dict, out_nc, out_md, figures, dpi: int = 110) 
     res = study_dataset(ok, settings)
     res.attrs["failed_runs"] = json.dumps(failed)
     write_netcdf(res, out_nc)
-    note = SCALE_NOTE
+    note = scale_note(ok)
     if failed:
         note += "\n\nRuns that stopped (left out): " + "; ".join(failed)
     write_text(findings_markdown(res, note), out_md)

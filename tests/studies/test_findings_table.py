@@ -129,3 +129,21 @@ def test_few_surviving_bonds_are_flagged():
     assert "at most 1.3% of the bonds survive" in few_bonds_note(runs)
     assert few_bonds_note(runs.assign(study_bonds_surviving=("study_run", [0.013, 0.2, 0.0]))) == ""
     assert few_bonds_note(xr.Dataset()) == ""
+
+
+def test_scale_note_counts_the_runs_spheres_and_seeds():
+    """The report's scale line states what was run, per study: sphere counts and seeds."""
+    import numpy as np
+    import xarray as xr
+
+    from calibration.studies.pipeline import scale_note
+
+    def run(n):
+        return xr.Dataset({"radius": (("particle",), np.ones(n))})
+
+    ok = {("mixture", "mixture", 1): run(2860), ("mixture", "mixture", 2): run(2900),
+          ("clusters", "cube", 1): run(1430), ("clusters", "sphere", 1): run(1430)}  # fmt: skip
+    note = scale_note(ok)
+    assert "mixture 2,860-2,900 spheres, 2 seeds" in note
+    assert "clusters 1,430-1,430 spheres, 1 seed;" in note
+    assert note.index("clusters") < note.index("mixture")
