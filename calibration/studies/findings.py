@@ -54,6 +54,7 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
     t, p = c["time"], c["upper_punch_pressure"]
     out = {
         "hardness": float(ds["hardness"]),
+        "broke": float(ds["broke"]) if "broke" in ds else 1.0,
         "tensile_strength": float(ds["tensile_strength"]),
         "max_pressure": float(np.max(p)) if p.size else math.nan,
         "n_particles": float(ds.sizes["particle"]),
@@ -186,12 +187,24 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
     against the order).
     F6: TOST equivalence of the hardness of the four outer shapes, all pairs, margin
     ``equivalence_margin`` x pooled mean (set in the config before the runs); agrees: p < alpha.
+    F5 and F6 count only tablets that broke in the test (``broke``); the peak force of one that
+    did not is a squeeze force, not a hardness, and the detail names those left out.
     """
     f = settings["findings"]
     alpha = f["alpha"]
 
     def runs(study, case=None):
         return [v for (s, c, _), v in sorted(metrics.items()) if s == study and (case is None or c == case)]
+
+    def broken_hardness(study, cases):
+        """Hardness per case of the tablets that broke, and 'case seed k' of those that did not."""
+        groups, unbroken = [], []
+        for case in cases:
+            keep = [(k, v) for k, v in sorted(metrics.items()) if k[0] == study and k[1] == case]
+            groups.append([v["hardness"] for _, v in keep if v.get("broke", 1.0) == 1.0])
+            unbroken += [f"{case} seed {k[2]}" for k, v in keep if v.get("broke", 1.0) != 1.0]
+        lead = f"unbroken in the test, left out: {', '.join(unbroken)}; " if unbroken else ""
+        return groups, lead
 
     rows = []
     mix = runs("mixture")
@@ -304,7 +317,7 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
             )
         )
     order = settings["particles"]["order"]
-    groups = [[r["hardness"] for r in runs("particles", c)] for c in order]
+    groups, unbroken = broken_hardness("particles", order)
     if all(len(g) for g in groups):
         jt = st.jonckheere_terpstra(groups, seed=0)
         pw = st.pairwise_one_sided(groups, order)
@@ -322,14 +335,15 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 "claim": " > ".join(order),
                 "agrees": "yes" if jt["p"] < alpha else ("no" if against else "inconclusive"),
                 "n": sum(len(g) for g in groups),
-                "detail": f"mean hardness [mN]: {means}; J = {jt['J']:g} (null mean {jt['J_mean']:g}); "
+                "detail": unbroken
+                + f"mean hardness [mN]: {means}; J = {jt['J']:g} (null mean {jt['J_mean']:g}); "
                 + "; ".join(f"{r['pair']}: p_Holm {r['p_holm']:.3g}" for r in pw)
                 + f"; reverse order: JT p {jt_rev['p']:.3g}"
                 + "".join(f"; {r['pair']}: p_Holm {r['p_holm']:.3g}" for r in reversed_pairs),
             }
         )
     shapes = settings["clusters"]["shapes"]
-    groups = [[r["hardness"] for r in runs("clusters", c)] for c in shapes]
+    groups, unbroken = broken_hardness("clusters", shapes)
     if all(len(g) for g in groups):
         te = st.tost_equivalence(groups, shapes, f["equivalence_margin"], alpha)
         rows.append(
@@ -343,7 +357,8 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 "claim": "outer shape has no significant effect (equivalent)",
                 "agrees": _tost_verdict(te),
                 "n": sum(len(g) for g in groups),
-                "detail": _too_few_note(te["too_few"])
+                "detail": unbroken
+                + _too_few_note(te["too_few"])
                 + f"margin {te['margin'] * 1e3:.3g} mN; largest |difference| "
                 f"{te['max_abs_difference'] * 1e3:.3g} mN; means [mN]: "
                 + ", ".join(f"{c} {np.mean(g) * 1e3:.3g}" for c, g in zip(shapes, groups, strict=True)),
@@ -457,6 +472,7 @@ def study_dataset(runs: dict, settings: dict) -> xr.Dataset:
 
 LONG_NAMES = {
     "hardness": "diametrical-compression peak force of the study run",
+    "broke": "1 when the tablet broke in the diametrical compression (F5 and F6 count only these)",
     "stage_b1": "end of rearrangement, fraction of the loading window (F1)",
     "stage_b2": "end of breakage, fraction of the loading window (F1)",
     "stages_ordered": "1 when three non-empty ordered compaction stages were found (F1)",

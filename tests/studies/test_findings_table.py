@@ -96,6 +96,24 @@ def test_a_shape_with_one_run_makes_f6_inconclusive_and_says_why():
     assert "too few" not in full["detail"]
 
 
+
+def test_unbroken_tablets_are_left_out_of_the_hardness_findings():
+    """Equal hardness for every shape (F6 yes), but one sphere tablet never broke and its peak
+    (a squeeze force) is ten times the others: with it counted F6 could not be equivalent; it is
+    left out, the detail names it and n drops by one.  Likewise for a quad in F5."""
+    particles = {"quad": 4, "triple": 3, "dual": 2, "spheroid": 1}
+    clusters = {"sphere": 1, "cylinder": 1, "cube": 1, "rhombohedron": 1}
+    m = _metrics(particles, clusters)
+    m[("clusters", "sphere", 2)] = _run(10.0, broke=0.0)
+    m[("particles", "quad", 1)] = _run(0.1, broke=0.0)
+    rows = {r["finding"]: r for r in findings_table(m, _settings())}
+    assert rows["F6"]["agrees"] == "yes" and rows["F6"]["n"] == 11, rows["F6"]["detail"]
+    assert rows["F6"]["detail"].startswith("unbroken in the test, left out: sphere seed 2;")
+    assert rows["F5"]["agrees"] == "yes" and rows["F5"]["n"] == 11
+    assert "left out: quad seed 1" in rows["F5"]["detail"]
+    counted = {**m, ("clusters", "sphere", 2): _run(10.0)}
+    assert [r for r in findings_table(counted, _settings()) if r["finding"] == "F6"][0]["agrees"] != "yes"
+
 def test_thin_bed_is_measured_in_primary_diameters_and_flagged():
     """_bed_layers: the thinnest compaction record over the primary diameter (here 150 um / 50 um
     = 3); thin_bed_note names a study whose median is below 3 primary diameters and not one above."""
