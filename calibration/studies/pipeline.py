@@ -33,7 +33,6 @@ def scale_note(ok: dict) -> str:
     )
 
 
-
 def run_study_case(
     study: str, case: str, seed: int, template, optimised: dict, config: dict, out
 ) -> xr.Dataset:
