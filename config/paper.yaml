@@ -67,7 +67,8 @@ materials:
 # one-thickness bore and the template's rest before the hardness test, five replicate seeds:
 # 45 press runs. The F6 equivalence margin is fixed here, before the runs. Measured 2026-12-25
 # (two jobs at a time on 2 cores, at the default pipeline's calibrated PGS point; README,
-# "Studies"): cluster runs 153 s of wall time on average, mixture runs 529 s.
+# "Studies"): cluster runs 153 s of wall time on average, mixture runs 529 s, particle runs
+# 15-31 min (3-4 jobs on the 2 cores; most of it the 1.3 mm fall of the multisphere granules).
 # - clusters: the cube, cylinder and 60-degree rhombohedron granules of the 0.15 mm sphere's
 #   volume do not fit ten to the 0.8 mm die by their bounding spheres (15 of 15 runs failed to
 #   place, 2026-12-25), so they are placed by their primaries (placement: primaries).
