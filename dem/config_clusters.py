@@ -199,7 +199,7 @@ def place_clusters(rng, offsets, radii, cylinder_radius: float, z_min: float, z_
     bound = np.array([float(np.max(np.linalg.norm(x, axis=1) + r)) for x, r in pairs])
     order = np.argsort(-bound, kind="stable")
     centres = np.zeros((len(offsets), 3))
-    px, pr, tree = np.zeros((0, 3)), np.zeros(0), None
+    px, pr, tree = np.zeros((0, 3)), np.zeros(0), None  # primaries placed so far, their tree
     for n, k in enumerate(order):
         x, r = np.asarray(offsets[k], float), np.asarray(radii[k], float)
         lo, hi = z_min + float(np.max(r - x[:, 2])), z_max - float(np.max(x[:, 2] + r))
