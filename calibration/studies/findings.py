@@ -22,8 +22,9 @@ from dem.units import parse_quantity
 
 from . import statistics as st
 from .cases import STUDIES
+from .characteristic import POINTS, QUANTITIES, hardness_correlations, point_times, point_values
 
-__all__ = ["findings_table", "run_metrics", "study_dataset"]
+__all__ = ["findings_table", "run_metrics", "study_dataset", "characteristic_markdown"]
 
 COMPACTION = 1  # stage index of compaction in dem.press.records.STAGES
 
@@ -101,6 +102,12 @@ def run_metrics(ds: xr.Dataset, settings: dict) -> dict:
     fz = c["strong_fabric_zz"]
     out["fabric_start"] = float(fz[loaded[0]]) if loaded.size else math.nan
     out["fabric_peak"] = float(fz[int(np.argmax(p))]) if p.size else math.nan
+    hf, hb = ds["hardness_force"].values, ds["hardness_intact_bonds"].values
+    n0_all = float(ds["bonds_at_compaction_start"].values.sum())
+    out["test_peak_intact_fraction"] = (
+        float(hb[int(np.argmax(hf))] / n0_all) if hf.size and n0_all > 0 else math.nan
+    )
+    out["test_peak_strong_contacts"] = float(ds.sizes.get("chain_point", 0))
     # hardness test: frames up to the largest plate force
     ff, ft = ds["frame_force"].values, ds["frame_time"].values
     if ff.size >= 2:
@@ -442,6 +449,7 @@ def study_dataset(runs: dict, settings: dict) -> xr.Dataset:
                 + (" (time since compaction start)" if var == "time" else ""),
             },
         )
+    data.update(_point_variables(runs, keys, metrics))
     shape = max(runs[k]["density_map"].shape for k in keys)
     dm = np.full((len(keys), *shape), np.nan)
     for a, k in enumerate(keys):
@@ -462,12 +470,157 @@ def study_dataset(runs: dict, settings: dict) -> xr.Dataset:
             {"units": "1", "long_name": f"finding statistic ({c}); units in the statistic text"},
         )
     data["finding_n"] = (("finding",), np.array([r["n"] for r in rows], np.int64), {"units": "1"})
-    ds = xr.Dataset(data, coords={"study_run": label}, attrs={"studies": " ".join(STUDIES)})
+    coords = {"study_run": label, "study_point": [k for k, _ in POINTS]}
+    corr = _particle_correlations(keys, metrics, data)
+    if corr:
+        coords["study_hardness_correlation"] = corr.pop("labels")
+        data.update(corr)
+    ds = xr.Dataset(data, coords=coords, attrs={"studies": " ".join(STUDIES)})
     for k, v in ds.variables.items():
         if v.dtype.kind in "fiub":
             v.attrs.setdefault("units", "1")
             v.attrs.setdefault("long_name", LONG_NAMES.get(k[len("study_") :], k.replace("_", " ")))
     return ds
+
+
+AT_POINTS = " at the characteristic points of compaction"
+
+
+def _point_variables(runs, keys, metrics) -> dict:
+    """``study_point_<quantity> (study_run, study_point)``: the quantities of
+    :data:`.characteristic.QUANTITIES` (and the intact fraction per bond pair) at each run's
+    characteristic points."""
+    arrays, n_pt = {}, len(POINTS)
+    for a, k in enumerate(keys):
+        ds = runs[k]
+        b0 = {str(p): float(ds["bonds_at_compaction_start"].sel(bond_pair=p)) for p in ds["bond_pair"].values}
+        vals = point_values(_compaction(ds), float(ds["compaction_start_time"]), point_times(metrics[k]), b0)
+        for name, v in vals.items():
+            arrays.setdefault(name, np.full((len(keys), n_pt), np.nan))[a] = v
+    units = {q: u for q, u, _ in QUANTITIES}
+    labels = {q: lab for q, _, lab in QUANTITIES}
+    out = {}
+    for name, arr in arrays.items():
+        pair = name[len("intact_fraction_") :] if name.startswith("intact_fraction_") else ""
+        long = f"intact {pair} bonds / those at compaction start" if pair else labels[name]
+        out[f"study_point_{name}"] = (
+            ("study_run", "study_point"),
+            arr,
+            {"units": units.get(name, "1"), "long_name": f"{long}{AT_POINTS}"},
+        )
+    out["study_point_time"] = (
+        ("study_run", "study_point"),
+        np.array([point_times(metrics[k]) for k in keys], float).reshape(len(keys), n_pt),
+        {"units": "s", "long_name": "time of the point after compaction start (F1's boundaries)"},
+    )
+    return out
+
+
+#: (quantity, point) pairs that the special-particle study's hardness is ranked against (Figs. 14-15)
+CORRELATED = tuple(
+    (q, p)
+    for q in ("upper_punch_force", "force_chains", "coordination_number", "intact_fraction")
+    for p in ("rearranged", "broken", "peak")
+) + (("test_peak_intact_fraction", "test"), ("test_peak_strong_contacts", "test"))
+
+
+def _particle_correlations(keys, metrics, data) -> dict:
+    """Spearman correlations of the special-particle tablets' hardness (those that broke) with
+    the quantities of :data:`CORRELATED` over the runs; {} with fewer than 3 such runs."""
+    sel = [a for a, k in enumerate(keys) if k[0] == "particles" and metrics[k].get("broke", 1.0) == 1.0]
+    if len(sel) < 3:
+        return {}
+    h = np.array([metrics[keys[a]]["hardness"] for a in sel], float)
+    pts = [k for k, _ in POINTS]
+    values = {}
+    labels = {q: lab for q, _, lab in QUANTITIES} | {
+        "test_peak_intact_fraction": "intact bond fraction at the test's force peak",
+        "test_peak_strong_contacts": "strong contacts at the test's force peak",
+    }
+    point_label = dict(POINTS)
+    for q, p in CORRELATED:
+        if p == "test":
+            values[labels[q]] = np.array([metrics[keys[a]].get(q, math.nan) for a in sel], float)
+        elif f"study_point_{q}" in data:
+            values[f"{labels[q]} at the {point_label[p]}"] = data[f"study_point_{q}"][1][sel, pts.index(p)]
+    res = hardness_correlations(h, values)
+    names = list(res)
+    return {
+        "labels": names,
+        "study_hardness_corr_rho": (
+            ("study_hardness_correlation",),
+            np.array([res[n]["rho"] for n in names], float),
+            {"units": "1", "long_name": "Spearman correlation of the particle tablets' hardness with it"},
+        ),
+        "study_hardness_corr_p": (
+            ("study_hardness_correlation",),
+            np.array([res[n]["p"] for n in names], float),
+            {"units": "1", "long_name": "two-sided permutation p-value of the rank correlation"},
+        ),
+        "study_hardness_corr_p_holm": (
+            ("study_hardness_correlation",),
+            np.array([res[n]["p_holm"] for n in names], float),
+            {"units": "1", "long_name": "Holm-adjusted p over the correlations of the table"},
+        ),
+        "study_hardness_corr_n": (
+            ("study_hardness_correlation",),
+            np.array([res[n]["n"] for n in names], np.int64),
+            {"units": "1", "long_name": "tablets in the rank correlation (those that broke)"},
+        ),
+    }
+
+
+def characteristic_markdown(ds: xr.Dataset) -> str:
+    """Two tables: the mixture's micromechanics at the characteristic points (mean and 95 %
+    interval over the seeds; the source study's Table 2), and the rank correlations of the
+    special-particle hardness with the micromechanics there (Figs. 14-15). '' without runs."""
+    out = []
+    names = ds["study_name"].values.astype(str) if "study_name" in ds else np.zeros(0, str)
+    mix = names == "mixture"
+    if mix.any() and "study_point_time" in ds:
+        labels = [lab for _, lab in POINTS]
+        out += [
+            "## Mixture micromechanics at the characteristic points of compaction",
+            "",
+            "Mean [95 % interval] over the seeds; the points are F1's detected boundaries in each run "
+            "(the source study's Table 2).",
+            "",
+            "| quantity | " + " | ".join(labels) + " |",
+            "| --- |" + " --- |" * len(labels),
+        ]
+        scale = {"study_point_time": (1e3, "ms"), "study_point_upper_punch_pressure": (1e-3, "kPa"),
+                 "study_point_upper_punch_force": (1e3, "mN")}  # fmt: skip
+        order = ["study_point_time"] + [f"study_point_{q}" for q, _, _ in QUANTITIES]
+        order += sorted(v for v in ds.data_vars if v.startswith("study_point_intact_fraction_"))
+        for var in (v for v in order if v in ds):
+            f, unit = scale.get(var, (1.0, ""))
+            arr = ds[var].values[mix] * f
+            if not np.isfinite(arr).any():
+                continue
+            cells = []
+            for p in range(arr.shape[1]):
+                m, lo, hi = _interval(arr[:, p])
+                cells.append(f"{m:.3g}" + (f" [{lo:.3g}, {hi:.3g}]" if np.isfinite(lo) else ""))
+            label = ds[var].attrs.get("long_name", var).replace(AT_POINTS, "")
+            out.append(f"| {label}{f' [{unit}]' if unit else ''} | " + " | ".join(cells) + " |")
+        out.append("")
+    if "study_hardness_corr_rho" in ds:
+        out += [
+            "## Special-shaped particles: hardness against the micromechanics at the characteristic points",
+            "",
+            "Spearman rank correlation over the tablets that broke (all shapes and seeds), two-sided "
+            "permutation p (the source study's Figs. 14-15); 'test' quantities at the hardness test's "
+            "force peak.",
+            "",
+            "| quantity | rho | p | p (Holm, over the table) | n |",
+            "| --- | --- | --- | --- | --- |",
+        ]
+        for k, lab in enumerate(ds["study_hardness_correlation"].values.astype(str)):
+            rho, p = float(ds["study_hardness_corr_rho"][k]), float(ds["study_hardness_corr_p"][k])
+            ph, n = float(ds["study_hardness_corr_p_holm"][k]), int(ds["study_hardness_corr_n"][k])
+            out.append(f"| {lab} | {rho:.3g} | {p:.3g} | {ph:.3g} | {n} |")
+        out.append("")
+    return "\n".join(out) + ("\n" if out else "")
 
 
 LONG_NAMES = {
@@ -485,6 +638,8 @@ LONG_NAMES = {
     "crack_from_bonds": "1: crack from bond breaks, 0: from lost contacts (F4)",
     "bed_layers": "thinnest tablet during compaction / primary diameter",
     "bonds_surviving": "fraction of the bonds intact at the start of compaction still intact at its end",
+    "test_peak_intact_fraction": "intact bonds at the hardness test's force peak / bonds at compaction start",
+    "test_peak_strong_contacts": "strong contacts (normal force above the mean) at the test's peak frame",
 }
 
 #: below this fraction of surviving bonds in every run the tablets are held by contact adhesion alone

@@ -14,7 +14,7 @@ import yaml
 from calibration.pipeline.io import write_netcdf, write_text
 
 from .cases import calibrated_values, case_config
-from .findings import findings_markdown, study_dataset
+from .findings import characteristic_markdown, findings_markdown, study_dataset
 from .runner import run_case
 
 __all__ = ["run_study_case", "study_findings"]
@@ -86,7 +86,8 @@ def study_findings(runs, config: dict, out_nc, out_md, figures, dpi: int = 110) 
     note = scale_note(ok)
     if failed:
         note += "\n\nRuns that stopped (left out): " + "; ".join(failed)
-    write_text(findings_markdown(res, note), out_md)
+    md = findings_markdown(res, note) + "\n" + characteristic_markdown(res)
+    write_text(md, out_md)
     study_figures(ok, res, figures, dpi)
-    print(findings_markdown(res, note))
+    print(md)
     return res

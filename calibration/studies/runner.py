@@ -24,6 +24,7 @@ from dem.press.records import STAGES, PressRecorder
 from dem.press.snapshots import solid_fraction_map
 from dem.press.stages import PressRun, compact, eject, rest, settle, unload
 
+from .sections import pack_sections, section, thin_indices
 from .statistics import arch_fit, strong_fabric_zz
 
 __all__ = ["StudyRecorder", "run_case", "build_case_simulation"]
@@ -40,13 +41,32 @@ def _all_pairs(net):
     )
 
 
+def _normal_force(positions, i, j, f):
+    """Normal force of each pair i-j [N], compression > 0, from the force ``f`` on i."""
+    d = positions[j] - positions[i]
+    return -np.einsum("ka,ka->k", f, d / np.linalg.norm(d, axis=1)[:, None])
+
+
 class StudyRecorder(PressRecorder):
-    """:class:`PressRecorder` rows plus ``strong_fabric_zz`` (contacts and bonds)."""
+    """:class:`PressRecorder` rows plus ``strong_fabric_zz`` (contacts and bonds); with
+    ``sections`` also the mid-plane section (:func:`.sections.section`) at every compaction
+    record, in ``self.sections``."""
+
+    def __init__(self, *args, sections: bool = False, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.take_sections = bool(sections)
+        self.sections: list[dict] = []
 
     def measure(self, sim, stage: str, chains: bool = True) -> dict:
         row = super().measure(sim, stage, chains)
-        i, j, f, _ = _all_pairs(sim.contacts())
+        net = sim.contacts()
+        i, j, f, _ = _all_pairs(net)
         row["strong_fabric_zz"] = strong_fabric_zz(sim.positions, i, j, f)
+        if self.take_sections and stage == "compaction":
+            bond = np.concatenate([np.zeros(len(net.i), np.int8), np.ones(len(net.bond_i), np.int8)])
+            fn = _normal_force(sim.positions, i, j, f) if i.size else np.zeros(0)
+            self.sections.append(section(sim.positions, sim.radii, sim.species, i, j, fn, bond, sim.time,
+                                         len(self.rows)))  # fmt: skip
         return row
 
 
@@ -138,8 +158,7 @@ def _frame(test, radius: float) -> dict:
     }
     if i.size == 0:
         return {**out, **arch_fit(np.zeros((0, 2)), np.zeros(0), radius)}
-    d = test.positions[j] - test.positions[i]
-    out["_fn"] = -np.einsum("ka,ka->k", f, d / np.linalg.norm(d, axis=1)[:, None])
+    out["_fn"] = _normal_force(test.positions, i, j, f)
     fn = np.abs(out["_fn"])
     strong = fn > fn.mean()
     out.update(arch_fit(pt[strong][:, 1:3], fn[strong], radius))
@@ -232,7 +251,9 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
     sim, cfg, vol = build_case_simulation(study, case, cfg_dict, settings, seed)
     tool = cfg.press.tooling
     s = cfg.press.settings_for(cfg.time_step)
-    rec = StudyRecorder(sim, tool, cfg.species_names, solid_volume=vol, chain_every=s.chain_every)
+    n_sections = int(settings.get("sections", 0))
+    rec = StudyRecorder(sim, tool, cfg.species_names, solid_volume=vol, chain_every=s.chain_every,
+                        sections=n_sections > 0)  # fmt: skip
     run = PressRun(sim, tool, rec, s.record_every, s.check_every)
     n_all = sim.bonds.n_bonds
     clock = [time.perf_counter()]
@@ -248,6 +269,8 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
     res = compact(run, s.compaction_speed, target_force=s.target_pressure * tool.face_area)
     peak_map, r_edges, z_edges = solid_fraction_map(sim, tool.radius)
     peak_state = {"position": sim.positions.copy(), "radius": sim.radii.copy(), "species": sim.species.copy()}
+    sections = [rec.sections[k] for k in thin_indices(len(rec.sections), n_sections)]
+    rec.take_sections, rec.sections = False, []
     laps["compaction"] = lap()
     unload(run, s.unloading_speed or s.compaction_speed)
     if settings.get("eject", True):
@@ -292,6 +315,7 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
         laps,
         n_all,
         time.perf_counter() - t_wall,
+        sections,
     )
 
 
@@ -314,6 +338,7 @@ def _dataset(
     laps,
     n_all,
     wall,
+    sections=(),
 ) -> xr.Dataset:
     from dem.press.records import UNITS
 
@@ -405,6 +430,8 @@ def _dataset(
     data["layer_edge"] = (("layer_edge",), z_edges, {"units": "m"})
     data["peak_position"] = (("particle", "xyz"), peak_state["position"], {"units": "m"})
     data["peak_species"] = (("particle",), peak_state["species"].astype(np.int64), {"units": "1"})
+    if sections:
+        data.update(pack_sections(list(sections)))
     scalars = {
         "compaction_start_time": (t_c0, "s"),
         "compaction_end_time": (res["end_time"], "s"),

@@ -19,6 +19,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -362,11 +363,29 @@ def test_tiny_config_end_to_end_studies(tiny_run):
         findings = set(ds["finding_finding"].values)
         assert {"F1", "F2", "F3", "F4", "F5", "F6"} <= findings, findings
         assert set(ds["finding_agrees"].values) <= {"yes", "no", "inconclusive"}
+        # the characteristic points (Table 2 of the source study): compaction densifies the bed
+        assert ds["study_point_solid_fraction"].dims == ("study_run", "study_point")
+        assert list(ds["study_point"].values) == ["start", "rearranged", "broken", "peak"]
+        mix = (ds["study_name"] == "mixture").values
+        phi = ds["study_point_solid_fraction"].values[mix]
+        ok = np.isfinite(phi[:, 0]) & np.isfinite(phi[:, 3])
+        assert ok.any() and np.all(phi[ok, 3] > phi[ok, 0])
     table = (work / "results" / "report" / "studies" / "findings.md").read_text()
     assert table.count("| F") >= 6
+    assert "## Mixture micromechanics at the characteristic points" in table
     assert "## Findings" in (work / "results" / "report" / "summary.md").read_text()
-    for figure in ("micromechanics", "hardness", "crack_paths"):
+    figures = ("micromechanics", "hardness", "crack_paths", "enlarged_view", "particles_micromechanics")
+    for figure in figures:
         assert (work / "results" / "report" / "studies" / f"{figure}.png").stat().st_size > 1000
+    # the mid-plane sections of a mixture run: at compaction records, the last one at its end
+    with xr.open_dataset(work / "results" / "studies" / "mixture" / "mixture" / "seed1.nc") as run:
+        if run.attrs["status"] == "ok":
+            rec = run["section_record"].values
+            assert 2 <= rec.size <= 24 and np.all(np.diff(rec) > 0)
+            np.testing.assert_array_equal(run["stage"].values[rec], 1)  # compaction
+            np.testing.assert_allclose(run["section_time"].values, run["time"].values[rec])
+            assert rec[-1] == np.flatnonzero(run["stage"].values == 1)[-1]
+            assert int(run["section_particles"].sum()) == run.sizes["section_particle"]
 
 
 @pytest.mark.workflow

@@ -5,7 +5,7 @@ STUDY_CASES = {
     "clusters": list(config["studies"]["clusters"]["shapes"]),
 }
 STUDY_SEEDS = list(config["studies"]["seeds"])
-STUDY_FIGURES = ["micromechanics", "hardness", "crack_paths"]
+STUDY_FIGURES = ["micromechanics", "hardness", "crack_paths", "enlarged_view", "particles_micromechanics"]
 
 
 wildcard_constraints:

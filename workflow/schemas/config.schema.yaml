@@ -237,6 +237,14 @@ properties:
         minimum: 1
         description: Force samples of the hardness test between frames of the strong network (arches, lost contacts).
         default: 1
+      sections:
+        type: integer
+        minimum: 0
+        description: >
+          Mid-plane sections (x = 0: cut particles, intact bonds, contacts and their forces)
+          kept per run, evenly spaced over the compaction records with the first and the last
+          (the peak); the enlarged views at the characteristic points take the nearest. 0: none.
+        default: 24
       crack_travel:
         type: number
         minimum: 0
