@@ -155,7 +155,7 @@ def _nearest_sections(ds, t_points):
 
 def _enlarged(runs, res, path, dpi):
     keys = [k for k in sorted(runs) if k[0] == "mixture" and "section_time" in runs[k]]
-    fig, axes = plt.subplots(2, len(POINTS), figsize=(3.4 * len(POINTS), 7.0), squeeze=False)
+    fig, axes = plt.subplots(3, len(POINTS), figsize=(3.4 * len(POINTS), 10.0), squeeze=False)
     if not keys:
         for ax in axes.flat:
             ax.axis("off")
@@ -168,12 +168,14 @@ def _enlarged(runs, res, path, dpi):
         tp = res["study_point_time"].sel(study_run=label).values if "study_point_time" in res else []
         idx = _nearest_sections(ds, t0 + np.asarray(tp, float))
         radius = 0.5 * float(json_die_diameter(ds)) * 1e3
+        maps = ds["section_density_map"].values if "section_density_map" in ds else np.zeros(1)
+        vmax = max(float(np.nanmax(maps)), 1e-3)
         for col, ((_, name), k, t_pt) in enumerate(zip(POINTS, idx, tp, strict=True)):
-            top, bottom = axes[0, col], axes[1, col]
+            top, bottom, field = axes[0, col], axes[1, col], axes[2, col]
             if k < 0:
                 top.set_title(f"{name}: not detected", fontsize=9)
-                top.axis("off")
-                bottom.axis("off")
+                for ax in (top, bottom, field):
+                    ax.axis("off")
                 continue
             sec = unpack_section(ds, k)
             _draw_section(top, sec)
@@ -195,6 +197,16 @@ def _enlarged(runs, res, path, dpi):
             for ax in (top, bottom):
                 ax.set_xlabel("y [mm]")
                 ax.set_ylabel("z [mm]")
+            if "section_density_map" in ds:
+                re, ze = ds["section_ring_edge"].values * 1e3, ds["section_layer_edge"].values * 1e3
+                c = ds["section_density_map"].values[k].T
+                mesh = field.pcolormesh(re, ze, c, vmin=0.0, vmax=vmax, cmap="magma")
+                field.set_xlabel("r [mm]")
+                field.set_ylabel("z [mm]")
+                field.set_title("r-z solid fraction", fontsize=8)
+                fig.colorbar(mesh, ax=field, shrink=0.8)
+            else:
+                field.axis("off")
         names = ds.attrs.get("species", "").split()
         handles = [plt.Line2D([], [], marker="o", ls="", color=SPECIES_COLOURS[i % 4], label=n)
                    for i, n in enumerate(names)]  # fmt: skip

@@ -545,29 +545,19 @@ def _particle_correlations(keys, metrics, data) -> dict:
             values[f"{labels[q]} at the {point_label[p]}"] = data[f"study_point_{q}"][1][sel, pts.index(p)]
     res = hardness_correlations(h, values)
     names = list(res)
-    return {
-        "labels": names,
-        "study_hardness_corr_rho": (
+    out = {"labels": names}
+    for key, dtype, long in (
+        ("rho", float, "Spearman correlation of the particle tablets' hardness with it"),
+        ("p", float, "two-sided permutation p-value of the rank correlation"),
+        ("p_holm", float, "Holm-adjusted p over the correlations of the table"),
+        ("n", np.int64, "tablets in the rank correlation (those that broke)"),
+    ):
+        out[f"study_hardness_corr_{key}"] = (
             ("study_hardness_correlation",),
-            np.array([res[n]["rho"] for n in names], float),
-            {"units": "1", "long_name": "Spearman correlation of the particle tablets' hardness with it"},
-        ),
-        "study_hardness_corr_p": (
-            ("study_hardness_correlation",),
-            np.array([res[n]["p"] for n in names], float),
-            {"units": "1", "long_name": "two-sided permutation p-value of the rank correlation"},
-        ),
-        "study_hardness_corr_p_holm": (
-            ("study_hardness_correlation",),
-            np.array([res[n]["p_holm"] for n in names], float),
-            {"units": "1", "long_name": "Holm-adjusted p over the correlations of the table"},
-        ),
-        "study_hardness_corr_n": (
-            ("study_hardness_correlation",),
-            np.array([res[n]["n"] for n in names], np.int64),
-            {"units": "1", "long_name": "tablets in the rank correlation (those that broke)"},
-        ),
-    }
+            np.array([res[n][key] for n in names], dtype),
+            {"units": "1", "long_name": long},
+        )
+    return out
 
 
 def characteristic_markdown(ds: xr.Dataset) -> str:

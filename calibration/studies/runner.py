@@ -41,6 +41,9 @@ def _all_pairs(net):
     )
 
 
+MAP_RINGS = 8  # rings of the sections' density maps, as dem.press.snapshots.solid_fraction_map
+
+
 def _normal_force(positions, i, j, f):
     """Normal force of each pair i-j [N], compression > 0, from the force ``f`` on i."""
     d = positions[j] - positions[i]
@@ -56,6 +59,7 @@ class StudyRecorder(PressRecorder):
         super().__init__(*args, **kwargs)
         self.take_sections = bool(sections)
         self.sections: list[dict] = []
+        self.map_grid = None  # (z_lower, layer height, layers) of the density maps, from the first section
 
     def measure(self, sim, stage: str, chains: bool = True) -> dict:
         row = super().measure(sim, stage, chains)
@@ -65,9 +69,25 @@ class StudyRecorder(PressRecorder):
         if self.take_sections and stage == "compaction":
             bond = np.concatenate([np.zeros(len(net.i), np.int8), np.ones(len(net.bond_i), np.int8)])
             fn = _normal_force(sim.positions, i, j, f) if i.size else np.zeros(0)
-            self.sections.append(section(sim.positions, sim.radii, sim.species, i, j, fn, bond, sim.time,
-                                         len(self.rows)))  # fmt: skip
+            sec = section(sim.positions, sim.radii, sim.species, i, j, fn, bond, sim.time, len(self.rows))
+            sec["density_map"] = self._density_map(sim)
+            self.sections.append(sec)
         return row
+
+    def _density_map(self, sim):
+        """r-z voxel solid fraction of the whole bed (8 rings to the die wall), on layers one
+        mean diameter high fixed at the first section (the bed at compaction start)."""
+        from dem.analysis.density_field import cylindrical_voxel_fraction
+
+        if self.map_grid is None:
+            lo = float((sim.positions[:, 2] - sim.radii).min())
+            dz = 2.0 * float(sim.radii.mean())
+            n = max(1, int(np.ceil((float((sim.positions[:, 2] + sim.radii).max()) - lo) / dz)))
+            self.map_grid = (lo, dz, n)
+        lo, dz, n = self.map_grid
+        dr = self.tooling.radius / MAP_RINGS
+        return cylindrical_voxel_fraction(sim.positions, sim.radii, (0.0, 0.0), lo, dr, MAP_RINGS, dz, n,
+                                          voxel_size=0.4 * float(sim.radii.min()))  # fmt: skip
 
 
 def build_case_simulation(study: str, case: str, cfg_dict: dict, settings: dict, seed: int):
@@ -270,6 +290,7 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
     peak_map, r_edges, z_edges = solid_fraction_map(sim, tool.radius)
     peak_state = {"position": sim.positions.copy(), "radius": sim.radii.copy(), "species": sim.species.copy()}
     sections = [rec.sections[k] for k in thin_indices(len(rec.sections), n_sections)]
+    grid = rec.map_grid
     rec.take_sections, rec.sections = False, []
     laps["compaction"] = lap()
     unload(run, s.unloading_speed or s.compaction_speed)
@@ -316,6 +337,8 @@ def run_case(study: str, case: str, cfg_dict: dict, settings: dict, seed: int) -
         n_all,
         time.perf_counter() - t_wall,
         sections,
+        grid,
+        tool.radius,
     )
 
 
@@ -339,6 +362,8 @@ def _dataset(
     n_all,
     wall,
     sections=(),
+    grid=None,
+    radius=0.0,
 ) -> xr.Dataset:
     from dem.press.records import UNITS
 
@@ -432,6 +457,17 @@ def _dataset(
     data["peak_species"] = (("particle",), peak_state["species"].astype(np.int64), {"units": "1"})
     if sections:
         data.update(pack_sections(list(sections)))
+        if grid is not None:
+            lo, dz, n = grid
+            data["section_density_map"] = (
+                ("section", "section_ring", "section_layer"),
+                np.stack([sec["density_map"] for sec in sections]),
+                {"units": "1", "long_name": "r-z voxel solid fraction of the bed at the section's time"},
+            )
+            edges = {"ring": np.linspace(0, radius, MAP_RINGS + 1), "layer": lo + dz * np.arange(n + 1)}
+            for name, v in edges.items():
+                attrs = {"units": "m", "long_name": f"{name} edges of section_density_map"}
+                data[f"section_{name}_edge"] = ((f"section_{name}_edge",), v, attrs)
     scalars = {
         "compaction_start_time": (t_c0, "s"),
         "compaction_end_time": (res["end_time"], "s"),

@@ -18,7 +18,7 @@ SECTION_VARIABLES = {
     "section_record": ("section", "1", "index of the record (dimension record) taken at the same time"),
     "section_particles": ("section", "1", "particles cut by the plane x = 0 (count of section_particle)"),
     "section_links": ("section", "1", "bonds and contacts between them (count of section_link)"),
-    "section_mean_force": ("section", "N", "mean normal force of all contacts and bonds of the tablet"),
+    "section_mean_force": ("section", "N", "mean |normal force| of all contacts and bonds of the tablet"),
     "section_yz": ("section_particle", "m", "centre (y, z) of the cut particle"),
     "section_radius": ("section_particle", "m", "radius of the particle's cut circle in the plane x = 0"),
     "section_species": ("section_particle", "1", "species index of the cut particle"),

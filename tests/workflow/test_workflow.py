@@ -386,6 +386,12 @@ def test_tiny_config_end_to_end_studies(tiny_run):
             np.testing.assert_allclose(run["section_time"].values, run["time"].values[rec])
             assert rec[-1] == np.flatnonzero(run["stage"].values == 1)[-1]
             assert int(run["section_particles"].sum()) == run.sizes["section_particle"]
+            # the density maps keep the solid volume: every particle stays inside the die grid
+            # while the bed is squeezed (voxel error and contact overlaps: ~1 % measured)
+            ring, layer = run["section_ring_edge"].values, run["section_layer_edge"].values
+            cell = np.pi * np.diff(ring**2)[:, None] * np.diff(layer)[None, :]
+            solid = (run["section_density_map"].values * cell).sum(axis=(1, 2))
+            np.testing.assert_allclose(solid, solid[0], rtol=0.03)
 
 
 @pytest.mark.workflow
