@@ -15,6 +15,12 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
   signal has zero slope at 0, and with one level quadratic beyond it too), then linear between
   the levels and beyond the last with the last segment's slope (the measured responses are not
   linear: rolling resistance at 0.5 gave 0.20 times its response at 0.2);
+- an effect that acts only together with another one (``conditional``: adhesion, the EEPA
+  surface energy, acts only on plastic contacts) is probed with that one on at its probe step
+  l_p, and its response is measured against that one's probe runs of the same seeds:
+  r_k(phi; phi_p) = sqrt(phi_p / l_p) r_k|l_p(phi), zero while the needed effect is off.  The
+  square root is the EEPA law: the adhesive well 1.5 pi dgamma a_p grows with the plastic
+  contact radius a_p = sqrt(2 R* delta_p), and the plastic overlap delta_p with lambda_p;
 - the model covariance (diagonal here; correlated in the total as the measured noise is,
   :func:`calibration.discrepancy.noise.model_part`): the surrogate's latent variance plus
   Sigma_DEM, the packing-seed variance of one run from the reference runs (the design runs share
@@ -29,6 +35,8 @@ such as the shear modulus are uniform in the log); :meth:`DEMModel.physical` con
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -62,11 +70,14 @@ class DEMModel:
         untestable (they require a layout feature no data carry)
     levels : ``{effect: [(level, [run_curves dicts]), ...]}``: more probe levels above the
         step (ascending), item K of each sharing the packing of ``reference[K]``
+    conditional : ``{effect: (needed effect, its level)}``: effects of ``probes`` whose runs had
+        the needed effect on at that level (its probe step); their response is measured against
+        the needed effect's probe runs and scales with it (module docstring)
     """
 
     def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
                  punch_speed=None, seed: int = 0, unprobed: dict | None = None,
-                 levels: dict | None = None):  # fmt: skip
+                 levels: dict | None = None, conditional: dict | None = None):  # fmt: skip
         self.space = space
         keep = [i for i, r in enumerate(design_runs) if r is not None]
         if len(keep) < space.dim + 2:
@@ -77,6 +88,14 @@ class DEMModel:
         self.reference = list(reference)
         self.probes = {k: list(v) for k, v in probes.items()}
         self.probe_steps = dict(probe_steps)
+        self.conditional = {k: (str(n), float(lv)) for k, (n, lv) in (conditional or {}).items()}
+        for k, (n, lv) in self.conditional.items():
+            if k not in self.probes or n not in self.probes or n in self.conditional or lv <= 0:
+                raise ValueError(f"conditional effect {k} needs probe runs of itself and of {n} "
+                                 f"(not itself conditional) at a level > 0, got {lv}")  # fmt: skip
+            if len(self.probes[n]) < len(self.probes[k]):
+                raise ValueError(f"conditional effect {k}: {len(self.probes[k])} probe runs but only "
+                                 f"{len(self.probes[n])} of {n} to compare them with")  # fmt: skip
         self.levels = {k: sorted(((float(lv), list(r)) for lv, r in v), key=lambda t: t[0])
                        for k, v in (levels or {}).items() if k in self.probes}  # fmt: skip
         for k, v in self.levels.items():
@@ -94,7 +113,8 @@ class DEMModel:
         self.theta_high = np.ones(space.dim)
         self.candidates = [
             Candidate(name=k, units=EFFECTS[k].units, upper=EFFECTS[k].upper, probe=self.probe_steps[k],
-                      requires=_requires(k), kind=EFFECTS[k].kind, description=EFFECTS[k].description)
+                      requires=_requires(k), kind=EFFECTS[k].kind, description=EFFECTS[k].description,
+                      needs=(self.conditional[k][0],) if k in self.conditional else ())
             for k in self.probes
         ]  # fmt: skip
         for k, (needs, why) in (unprobed or {}).items():  # untestable: a feature the data never carry
@@ -123,18 +143,22 @@ class DEMModel:
         ref_rows = None
         if len(self.reference) > 1:
             ref_rows = layout.vectors(curveset(self.reference, self.punch_speed))
-        def shift(runs):  # D: the runs' mean vector minus that of the reference runs of their seeds
-            ref_n = curveset(self.reference[: len(runs)], self.punch_speed)
-            return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(ref_n)
+        def shift(runs, base):  # D: the runs' mean vector minus that of the base runs of their seeds
+            base_n = curveset(base[: len(runs)], self.punch_speed)
+            return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(base_n)
 
         prints, print_noise, knots = {}, {}, {}
         for k, runs in self.probes.items():
-            d = shift(runs) / self.probe_steps[k]
+            base = self.probes[self.conditional[k][0]] if k in self.conditional else self.reference
+            base_rows = ref_rows
+            if k in self.conditional and ref_rows is not None:
+                base_rows = layout.vectors(curveset(base, self.punch_speed))
+            d = shift(runs, base) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
-            print_noise[k] = self._print_noise(layout, k, runs, ref_rows)
+            print_noise[k] = self._print_noise(layout, k, runs, base_rows, base)
             knots[k] = [(self.probe_steps[k], prints[k] * self.probe_steps[k])]
             for lv, more in self.levels.get(k, ()):
-                D = shift(more)
+                D = shift(more, base)
                 knots[k].append((lv, np.where(np.isfinite(D), D, 0.0)))
         parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints, "ref_rows": ref_rows,
                  "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows),
@@ -142,24 +166,25 @@ class DEMModel:
         self._cache[key] = parts
         return parts
 
-    def _print_noise(self, layout, k: str, runs, ref_rows) -> np.ndarray | None:
+    def _print_noise(self, layout, k: str, runs, ref_rows, base=None) -> np.ndarray | None:
         """Factor ``A (r, n_obs)`` of the covariance of effect ``k``'s fingerprint (per unit of
         strength), ``A^T A = S_d / n / step^2``: ``S_d`` the sample covariance of the per-seed
-        differences ``d_i = v(probe_i) - v(reference_i)`` (``ref_rows``: the reference runs'
-        rows).  The replicate-scatter entries (``strength_log_sd``: one value from all seeds, the
-        same in every row) add the sampling variances (``Layout.log_sd_variance``) of the probe
-        set and of the reference set (taken as independent: the probe's scatter is its own draw).
-        None below two seeds."""
+        differences ``d_i = v(probe_i) - v(base_i)`` (``ref_rows``: the rows of the base runs
+        ``base``, by default the reference runs).  The replicate-scatter entries
+        (``strength_log_sd``: one value from all seeds, the same in every row) add the sampling
+        variances (``Layout.log_sd_variance``) of the probe set and of the base set (taken as
+        independent: the probe's scatter is its own draw).  None below two seeds."""
         n = len(runs)
         if n < 2 or ref_rows is None:
             return None
+        base = self.reference if base is None else base
         cs = curveset(runs, self.punch_speed)
         d = layout.vectors(cs) - ref_rows[:n]
         d = np.where(np.isfinite(d), d, 0.0)
         A = (d - d.mean(axis=0)) / (np.sqrt(n * (n - 1.0)) * self.probe_steps[k])
         idx = np.flatnonzero(layout.observable == "strength_log_sd")
         if idx.size:
-            ref = curveset(self.reference[:n], self.punch_speed)
+            ref = curveset(base[:n], self.punch_speed)
             var = layout.log_sd_variance(cs) + layout.log_sd_variance(ref)
             D = np.zeros((idx.size, layout.n_obs))
             D[np.arange(idx.size), idx] = np.sqrt(np.where(np.isfinite(var), var, 0.0)) / self.probe_steps[k]
@@ -210,9 +235,16 @@ class DEMModel:
     def predict(self, theta, phi: dict, layout) -> np.ndarray:
         parts = self._parts(layout)
         m, _ = self.base_mean(theta, layout)
-        for k, v in (phi or {}).items():
-            if v and k in parts["prints"]:
-                m = m + self._response(parts, k, float(v))
+        phi = phi or {}
+        for k, v in phi.items():
+            if not v or k not in parts["prints"]:
+                continue
+            scale = 1.0
+            if k in self.conditional:  # acts only with the needed effect (module docstring)
+                need, level = self.conditional[k]
+                scale = math.sqrt(max(float(phi.get(need, 0.0)), 0.0) / level)
+            if scale > 0:
+                m = m + scale * self._response(parts, k, float(v))
         return m
 
     def _response(self, parts, k: str, v: float) -> np.ndarray:

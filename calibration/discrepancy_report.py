@@ -55,7 +55,12 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     s = verdict.get("strength") or {}
     conf = verdict.get("confirmation") or {}
     lines = [f"# {title}", "", f"- decision: **{verdict['decision']}**", f"- effect: {verdict.get('effect')}"]
-    if s:
+    many = verdict.get("strengths") or {}
+    if len(many) > 1:
+        for e, st in many.items():
+            lines.append(f"- added {e}: {_f(st.get('value'))} {st.get('units', '')} "
+                         f"(interval {_f(st.get('low'))} .. {_f(st.get('high'))})")  # fmt: skip
+    elif s:
         lines.append(f"- strength: {_f(s.get('value'))} {s.get('units', '')} "
                      f"(interval {_f(s.get('low'))} .. {_f(s.get('high'))})")  # fmt: skip
     lines.append(f"- last iteration: {verdict.get('reason')}")
@@ -88,6 +93,17 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
                      f"{_span(c.get('detectable_range'))} | "
                      f"{', '.join(format(v, 'g') for v in c.get('probe_levels') or []) or 'n/a'} | "
                      f"{_f(c.get('fingerprint_snr'), '.2f')} |")  # fmt: skip
+    later = (verdict.get("iterations") or [])[1:]
+    if later:  # the candidates tested with the added effects in the model (adhesion after plasticity)
+        lines += ["", "| iteration: in the model | decision | candidate | testable | score | LR | strength "
+                      "| MDE |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+        for it in later:
+            head = f"{' + '.join(it.get('added') or [])} | {(it.get('decision') or {}).get('decision')}"
+            for name, c in (it.get("candidates") or {}).items():
+                st = c.get("strength") or {}
+                lines.append(f"| {head} | {name} | {'yes' if c.get('testable') else 'no'} | "
+                             f"{_f(c.get('score'))} | {_f(c.get('LR'))} | {_f(st.get('value'))} | "
+                             f"{_f(c.get('mde'))} |")  # fmt: skip
     lines += ["", "| segment | chi2/n | bias | p |", "| --- | --- | --- | --- |"]
     for seg, m in (verdict.get("discrepancy_map") or {}).items():
         lines.append(f"| {seg} | {_f(m.get('chi2_per_n'))} | {_f(m.get('bias'))} | {_f(m.get('p'))} |")

@@ -38,8 +38,8 @@ from .effects import EFFECTS, effect_values, off_values
 from .parameters import ParameterSpace
 from .run_curves import run_curves
 
-__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "parse_probe_level", "probe_names",
-           "run_point"]
+__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "parse_probe_level", "probe_effects",
+           "probe_names", "run_point", "unprobed"]
 
 _DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
              "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
@@ -150,23 +150,47 @@ class DiscrepancySetup:
         return point_config(base, {**off_values(), **effect_values(effects), **values, "seed": int(seed)})
 
 
-#: effects that act only together with another one the base model has off; they get no probe
-#: runs and stay untestable (their fingerprint at the base model is exactly zero)
+#: effects that act only together with another one the base model has off (their fingerprint
+#: at the base model is exactly zero): ``{effect: (the effect it needs, why)}``.  Their probe
+#: runs have the needed effect on at its probe step, and they are measured against its probe
+#: runs (:class:`calibration.dem_model.DEMModel` ``conditional``): testable once an earlier
+#: iteration has added the needed effect.  Without the needed effect among the setup's effects
+#: they get no probe runs and stay untestable.
 NEEDS = {"adhesion": ("plasticity", "the EEPA surface energy acts only on plastic contacts "
                                     "(f_min = f0 - 1.5 pi dgamma a_p); the base model is elastic, so "
-                                    "it cannot be probed until plasticity is in the model")}  # fmt: skip
+                                    "it is probed with plasticity on and tested once plasticity is "
+                                    "in the model")}  # fmt: skip
+
+
+def unprobed(setup: DiscrepancySetup) -> dict:
+    """``{effect: NEEDS[effect]}`` of the setup's effects of :data:`NEEDS` whose needed effect
+    is not among the setup's effects: they get no probe runs."""
+    return {e: NEEDS[e] for e in setup.effects if e in NEEDS and NEEDS[e][0] not in setup.effects}
+
+
+def probe_effects(setup: DiscrepancySetup, name: str) -> dict[str, float]:
+    """``{effect: strength}`` of probe run ``name`` (:func:`probe_names`): its effect at the
+    run's level, with the effect it :data:`NEEDS` at that one's probe step."""
+    effect, j, _ = parse_probe_level(name)
+    if effect is None:
+        return {}
+    out = {effect: setup.probe_levels(effect)[j - 1]}
+    if effect in NEEDS:
+        out[NEEDS[effect][0]] = setup.probe_step(NEEDS[effect][0])
+    return out
 
 
 def probe_names(setup: DiscrepancySetup) -> list[str]:
     """Names of the runs at theta0: ``ref_sK`` for every reference seed, and per effect
     ``<effect>_sK`` for the first ``probe_seeds`` seeds (mean effects) or every seed (variance
     effects), and ``<effect>_L<j>_sK`` at its higher probe levels j = 2, 3, ...; none for the
-    effects of :data:`NEEDS`."""
+    effects of :func:`unprobed`."""
     seeds = range(1, setup.reference_seeds + 1)
     n_mean = setup.probe_seeds or setup.reference_seeds
     names = [f"ref_s{k}" for k in seeds]
+    skip = unprobed(setup)
     for e in setup.effects:
-        if e in NEEDS:
+        if e in skip:
             continue
         ks = seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
         for j in range(1, len(setup.probe_levels(e)) + 1):

@@ -33,7 +33,7 @@ report: {dpi: 110}
 # Discrepancy workflow (issue #6; README.md "Discrepancy workflow"): a bundled SYNTHETIC data set
 # made by tabletdem synthesize with die-wall friction 0.4 hidden in it (finer primaries and other
 # packing seeds than the model runs), analysed with the base model of config/discrepancy/tiny.yaml
-# (every candidate effect off): 6 design + 18 probe + 3 confirmation press runs of 250 primaries.
+# (every candidate effect off): 6 design + 21 probe + 3 confirmation press runs of 250 primaries.
 discrepancy:
   enabled: true
   setup: config/discrepancy/tiny.yaml

@@ -26,7 +26,9 @@ class Candidate:
     ``probe``: one-sided finite step for its fingerprint; ``requires``: layout features needed to
     separate it (segments such as ``"S6"``, or ``"multi_speed"``), else it is untestable;
     ``kind``: ``"mean"`` (signal ~ phi) or ``"variance"`` (signal ~ phi^2, zero slope at 0);
-    ``experiment``: the measurement that would make it testable."""
+    ``experiment``: the measurement that would make it testable; ``needs``: effects that must be
+    in the model already (added by an earlier iteration) for this one to act at all (the EEPA
+    surface energy acts only on plastic contacts), else it is untestable in that iteration."""
 
     name: str
     units: str
@@ -36,6 +38,7 @@ class Candidate:
     kind: str = "mean"
     description: str = ""
     experiment: str = ""
+    needs: tuple = ()
 
     def __post_init__(self):
         if not 0 < self.probe <= self.upper:

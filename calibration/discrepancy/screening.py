@@ -4,8 +4,9 @@
 whitened, training entries), ``F_k = P_perp G_k``, identifiability ``iota_k = |F_k| / |G_k|``,
 one-sided score ``t_k = F_k^T z / |F_k|`` (only phi >= 0 counts), confusability
 ``c_jk = |F_j^T F_k| / (|F_j| |F_k|)``.  Untestable: ``iota_k < iota_min`` (default 0.15), a
-required layout feature missing (e.g. ``S6`` for wall friction, ``multi_speed`` for rate), no
-signal at all, or a fingerprint not resolved from its own noise.  MDE: the strength whose
+required layout feature missing (e.g. ``S6`` for wall friction, ``multi_speed`` for rate), an
+effect it ``needs`` not in the model yet (adhesion without plasticity), no signal at all, or a
+fingerprint not resolved from its own noise.  MDE: the strength whose
 orthogonal signal ``|F_k| phi`` (mean kind) or ``|F_k| probe (phi / probe)^2`` (variance kind,
 quadratic near 0) reaches ``z_{1 - alpha/K} + z_{power}``, K the number of testable candidates;
 in the candidate's units.  Along the curve: the models' responses are not linear in phi (the DEM
@@ -99,7 +100,13 @@ def fingerprints(
             nu = float(np.sum(perp(Q, problem.white(A.T)) ** 2))
         snr = nf * nf / nu if nu > 0 else math.inf
         missing = [r for r in c.requires if r not in lay.features]
-        if missing:
+        absent = [e for e in c.needs if e not in pk.free and e not in pk.fixed]
+        if absent:
+            testable, reason = (
+                False,
+                f"acts only with {' and '.join(absent)} in the model; tested once that is added",
+            )
+        elif missing:
             testable, reason = (
                 False,
                 f"data lack {', '.join(missing)}: {c.experiment or 'add that measurement'}",

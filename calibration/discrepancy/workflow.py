@@ -419,9 +419,14 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
     decision = "named" if added else last["decision"]["decision"]
     reason, alternatives = last["decision"]["reason"], last["decision"]["alternatives"]
     strength = partial = None
+    # each added effect's strength as the iteration that named it estimated it (the final
+    # model's joint refit is in theta_after)
+    strengths = {}
+    for it, e in zip(iters, added, strict=False):
+        s = dict(it["candidates"][e]["strength"])
+        strengths[e] = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"]}
     if added:
-        s = dict(iters[0]["candidates"][added[0]]["strength"])
-        strength = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"]}
+        strength = strengths[added[0]]
     if added and remainder not in ("none", "named"):
         # post-addition residual test (pitfall 10): a name stands only if the extended model leaves
         # no discrepancy the library cannot explain; else the named effect may be a mimic
@@ -443,6 +448,7 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
         "remainder": remainder,
         "partial": partial,
         "strength": strength,
+        "strengths": strengths if added else {},
         "gap_before": before,
         "gap_after": after,
         "gap_closure": closure(before, after),

@@ -33,8 +33,10 @@ from calibration.discrepancy_runs import (
     DiscrepancySetup,
     load_curves,
     parse_probe_level,
+    probe_effects,
     probe_names,
     run_point,
+    unprobed,
 )
 from calibration.effects import EFFECTS
 
@@ -98,7 +100,7 @@ def _measured(measured_dir):
 
 
 def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None,
-                unprobed=None, levels=None):  # fmt: skip
+                unprobed=None, levels=None, conditional=None):  # fmt: skip
     from calibration.dem_model import DEMModel
 
     U, runs = _design_curves(setup, design_out)
@@ -107,7 +109,7 @@ def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=
     steps = {k: setup.probe_step(k) for k in (probes or {})}
     theta_ref = np.full(setup.space.dim, 0.5) if theta_ref is None else theta_ref
     return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed,
-                    unprobed=unprobed, levels=levels)  # fmt: skip
+                    unprobed=unprobed, levels=levels, conditional=conditional)  # fmt: skip
 
 
 def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
@@ -153,8 +155,8 @@ def probe_theta(setup: DiscrepancySetup, out: Path) -> np.ndarray:
 def probe_point(setup: DiscrepancySetup, out: Path, name: str, log=None) -> dict:
     """Reference or probe run ``name`` at :func:`probe_theta` into ``out/probe/``."""
     theta = probe_theta(setup, out)
-    effect, j, k = parse_probe_level(name)
-    effects = {} if effect is None else {effect: setup.probe_levels(effect)[j - 1]}
+    _, _, k = parse_probe_level(name)
+    effects = probe_effects(setup, name)
     return run_point(setup, Path(out) / "probe" / f"{name}.nc", theta, effects, setup.seed + k, log=log)
 
 
@@ -173,8 +175,9 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
         raise RuntimeError(f"{out}: a reference run at theta0 stopped early; see probe/ref_s*.json")
     probes, levels = {}, {}
     n_mean = setup.probe_seeds or setup.reference_seeds
+    skip = unprobed(setup)
     for e in setup.effects:
-        if e in NEEDS:
+        if e in skip:
             continue
         ks = k_ref if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
         runs = [curves[f"{e}_s{k}"] for k in ks]
@@ -184,8 +187,14 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
                     for j, lv in enumerate(setup.probe_levels(e)[1:], start=2)]  # fmt: skip
             # a level whose run stopped early is left out (its knot is dropped, the curve stays)
             levels[e] = [(lv, rs) for lv, rs in more if all(r is not None for r in rs)]
-    unprobed = {e: NEEDS[e] for e in setup.effects if e in NEEDS}
-    return _base_model(setup, design_out, reference, probes, theta, punch_speed, unprobed, levels)
+    # an effect that needs another is measured against that one's probe runs: without them, none
+    conditional = {e: (NEEDS[e][0], setup.probe_step(NEEDS[e][0])) for e in probes if e in NEEDS}
+    for e, (need, _) in list(conditional.items()):
+        if need not in probes:
+            del probes[e], conditional[e]
+            levels.pop(e, None)
+            skip[e] = (need, f"{NEEDS[e][1]}; the probe runs of {need} stopped early")
+    return _base_model(setup, design_out, reference, probes, theta, punch_speed, skip, levels, conditional)
 
 
 def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:

@@ -81,15 +81,25 @@ def point_values(compaction: dict, t0: float, times, bonds_at_start: dict) -> di
     return out
 
 
-def hardness_correlations(hardness, values: dict, n_resamples: int = 9999, seed: int = 0) -> dict:
+def hardness_correlations(hardness, values: dict, n_resamples: int = 9999, seed: int = 0,
+                          strata=None) -> dict:  # fmt: skip
     """Spearman rank correlation of ``hardness (n,)`` with each ``values[name] (n,)`` over the
     runs, its two-sided permutation p-value (the pairings permuted ``n_resamples`` times; p =
     (k + 1) / (n_resamples + 1) with k the permutations at least as extreme) and the Holm
     adjustment over all the names; NaN entries left out, NaN rho below 3 pairs or with a
-    constant variable.  Returns ``{name: {"rho", "p", "p_holm", "n"}}``."""
+    constant variable.  Returns ``{name: {"rho", "p", "p_holm", "n"}}``.
+
+    ``strata (n,)`` (labels, e.g. the particle shape): the within-stratum correlation instead.
+    Both variables are ranked within each stratum and the ranks centred there (a stratum's own
+    level, such as a shape's hardness, drops out), rho is the correlation of those centred
+    ranks pooled over the strata, and the permutations shuffle the pairings within each stratum
+    only.  Strata with fewer than 2 finite pairs are left out."""
     from scipy.stats import rankdata
 
     h = np.asarray(hardness, float)
+    g = np.zeros(h.shape, int) if strata is None else np.unique(np.asarray(strata), return_inverse=True)[1]
+    if g.shape != h.shape:
+        raise ValueError(f"hardness_correlations: {g.size} strata labels for {h.size} tablets")
     rng = np.random.default_rng(seed)
     out = {}
     for name, v in values.items():
@@ -97,16 +107,24 @@ def hardness_correlations(hardness, values: dict, n_resamples: int = 9999, seed:
         if v.shape != h.shape:
             raise ValueError(f"hardness_correlations: {name!r} has {v.size} values for {h.size} tablets")
         ok = np.isfinite(h) & np.isfinite(v)
+        ok &= np.bincount(g, weights=ok.astype(float), minlength=g.max() + 1)[g] >= 2
         n = int(ok.sum())
-        if n < 3 or np.ptp(h[ok]) == 0 or np.ptp(v[ok]) == 0:
+        a, b = np.zeros(n), np.zeros(n)
+        groups = [np.flatnonzero(g[ok] == s) for s in np.unique(g[ok])]
+        for idx in groups:
+            for x, src in ((a, h), (b, v)):
+                r = rankdata(src[ok][idx])
+                x[idx] = r - r.mean()
+        na, nb = np.linalg.norm(a), np.linalg.norm(b)
+        if n < 3 or na == 0 or nb == 0:
             out[name] = {"rho": math.nan, "p": math.nan, "n": n}
             continue
-        a = rankdata(h[ok])
-        b = rankdata(v[ok])
-        a, b = (a - a.mean()) / np.linalg.norm(a - a.mean()), (b - b.mean()) / np.linalg.norm(b - b.mean())
+        a, b = a / na, b / nb
         rho = float(a @ b)
-        perm = rng.permuted(np.tile(b, (n_resamples, 1)), axis=1) @ a
-        k = int(np.sum(np.abs(perm) >= abs(rho) - 1e-12))
+        shuffled = np.tile(b, (n_resamples, 1))
+        for idx in groups:  # permute the pairings within each stratum
+            shuffled[:, idx] = rng.permuted(shuffled[:, idx], axis=1)
+        k = int(np.sum(np.abs(shuffled @ a) >= abs(rho) - 1e-12))
         out[name] = {"rho": rho, "p": (k + 1) / (n_resamples + 1), "n": n}
     names = [k for k in out if np.isfinite(out[k]["p"])]
     order = sorted(names, key=lambda k: out[k]["p"])

@@ -526,7 +526,9 @@ CORRELATED = tuple(
 
 def _particle_correlations(keys, metrics, data) -> dict:
     """Spearman correlations of the special-particle tablets' hardness (those that broke) with
-    the quantities of :data:`CORRELATED` over the runs; {} with fewer than 3 such runs."""
+    the quantities of :data:`CORRELATED` over the runs, pooled and within each shape (the
+    shape's own level removed: the force-chain count grows with the members per primary, so the
+    pooled correlation mixes the shape in); {} with fewer than 3 such runs."""
     sel = [a for a, k in enumerate(keys) if k[0] == "particles" and metrics[k].get("broke", 1.0) == 1.0]
     if len(sel) < 3:
         return {}
@@ -543,20 +545,25 @@ def _particle_correlations(keys, metrics, data) -> dict:
             values[labels[q]] = np.array([metrics[keys[a]].get(q, math.nan) for a in sel], float)
         elif f"study_point_{q}" in data:
             values[f"{labels[q]} at the {point_label[p]}"] = data[f"study_point_{q}"][1][sel, pts.index(p)]
-    res = hardness_correlations(h, values)
-    names = list(res)
+    shapes = np.array([keys[a][1] for a in sel])
+    names = list(values)
     out = {"labels": names}
-    for key, dtype, long in (
-        ("rho", float, "Spearman correlation of the particle tablets' hardness with it"),
-        ("p", float, "two-sided permutation p-value of the rank correlation"),
-        ("p_holm", float, "Holm-adjusted p over the correlations of the table"),
-        ("n", np.int64, "tablets in the rank correlation (those that broke)"),
-    ):
-        out[f"study_hardness_corr_{key}"] = (
-            ("study_hardness_correlation",),
-            np.array([res[n][key] for n in names], dtype),
-            {"units": "1", "long_name": long},
-        )
+    for tag, res, how in (
+        ("", hardness_correlations(h, values), "over all shapes"),
+        ("within_", hardness_correlations(h, values, strata=shapes), "within each shape (ranks centred "
+                                                                      "per shape, permuted within it)"),
+    ):  # fmt: skip
+        for key, dtype, long in (
+            ("rho", float, "Spearman correlation of the particle tablets' hardness with it"),
+            ("p", float, "two-sided permutation p-value of the rank correlation"),
+            ("p_holm", float, "Holm-adjusted p over the correlations of the table"),
+            ("n", np.int64, "tablets in the rank correlation (those that broke)"),
+        ):
+            out[f"study_hardness_corr_{tag}{key}"] = (
+                ("study_hardness_correlation",),
+                np.array([res[n][key] for n in names], dtype),
+                {"units": "1", "long_name": f"{long}, {how}"},
+            )
     return out
 
 
@@ -600,15 +607,18 @@ def characteristic_markdown(ds: xr.Dataset) -> str:
             "",
             "Spearman rank correlation over the tablets that broke (all shapes and seeds), two-sided "
             "permutation p (the source study's Figs. 14-15); 'test' quantities at the hardness test's "
-            "force peak.",
+            "force peak.  'Within shape': ranked and centred within each shape and permuted within "
+            "it, so a shape's own level (its hardness, its members per primary) does not count.",
             "",
-            "| quantity | rho | p | p (Holm, over the table) | n |",
-            "| --- | --- | --- | --- | --- |",
+            "| quantity | rho | p | p (Holm, over the table) | rho within shape | p | p (Holm) | n |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |",
         ]
+        within = "study_hardness_corr_within_rho" in ds
         for k, lab in enumerate(ds["study_hardness_correlation"].values.astype(str)):
-            rho, p = float(ds["study_hardness_corr_rho"][k]), float(ds["study_hardness_corr_p"][k])
-            ph, n = float(ds["study_hardness_corr_p_holm"][k]), int(ds["study_hardness_corr_n"][k])
-            out.append(f"| {lab} | {rho:.3g} | {p:.3g} | {ph:.3g} | {n} |")
+            cells = [f"{float(ds[f'study_hardness_corr_{key}'][k]):.3g}" for key in ("rho", "p", "p_holm")]
+            cells += [f"{float(ds[f'study_hardness_corr_within_{key}'][k]):.3g}" if within else "n/a"
+                      for key in ("rho", "p", "p_holm")]  # fmt: skip
+            out.append(f"| {lab} | " + " | ".join(cells) + f" | {int(ds['study_hardness_corr_n'][k])} |")
         out.append("")
     return "\n".join(out) + ("\n" if out else "")
 

@@ -17,7 +17,7 @@ from scipy.special import gamma
 from calibration.dem_config import point_config, read_value
 from calibration.dem_model import DEMModel
 from calibration.discrepancy.observations import Layout
-from calibration.discrepancy_runs import DiscrepancySetup, parse_probe, probe_names
+from calibration.discrepancy_runs import DiscrepancySetup, parse_probe, probe_effects, probe_names, unprobed
 from calibration.effects import effect_values, off_values, parse_effects, weibull_modulus_for_cv
 from calibration.parameters import ParameterSpace
 from calibration.run_curves import run_curves
@@ -171,14 +171,33 @@ def test_probe_names_cover_every_seed_of_variance_effects():
     assert [parse_probe(n) for n in names[:1] + names[-1:]] == [(None, 1), ("bond_strength_scatter", 3)]
 
 
+def test_an_effect_that_needs_another_is_probed_with_it_on():
+    """Adhesion (the EEPA surface energy) acts only on plastic contacts: its probe runs have
+    plasticity on at plasticity's probe step; without plasticity among the effects it gets none."""
+    both = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 2,
+                                       "effects": ["plasticity", "adhesion"],
+                                       "probe": {"plasticity": 0.4}})  # fmt: skip
+    names = probe_names(both)
+    assert names == ["ref_s1", "ref_s2", "plasticity_s1", "plasticity_s2", "adhesion_s1", "adhesion_s2"]
+    assert probe_effects(both, "adhesion_s2") == {"adhesion": 0.8, "plasticity": 0.4}
+    assert probe_effects(both, "plasticity_s1") == {"plasticity": 0.4}
+    assert probe_effects(both, "ref_s1") == {}
+    assert unprobed(both) == {}
+    alone = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 2,
+                                        "effects": ["wall_friction", "adhesion"]})  # fmt: skip
+    assert probe_names(alone) == ["ref_s1", "ref_s2", "wall_friction_s1", "wall_friction_s2"]
+    assert list(unprobed(alone)) == ["adhesion"]
+
+
 # --------------------------------------------------------------------------- DEM model algebra
-def _curves(theta: float, phi: float, seed: int) -> dict:
+def _curves(theta: float, phi: float, seed: int, gain: float = 0.0) -> dict:
     """Constructed run curves: C = (0.3 + 0.1 theta) sqrt(p / P) + 0.01 seed offset; the effect
-    lowers the transmission ratio by 0.2 phi; strength 1e4 (1 + theta) at two levels."""
+    lowers the transmission ratio by 0.2 phi; ``gain`` scales the recovery on unloading by
+    1 + gain; strength 1e4 (1 + theta) at two levels."""
     p = np.linspace(1e3, 1.05 * P_MAX, 80)
     c = (0.3 + 0.1 * theta) * np.sqrt(p / P_MAX) + 0.01 * seed
     up = p[::-1]
-    uc = c[-1] - 0.01 * (1 - up / up[0])
+    uc = c[-1] - 0.01 * (1 + gain) * (1 - up / up[0])
     s = 1e4 * (1 + theta) * (1 + 0.05 * seed) * np.ones(2)
     return {"loading": (p, (1 - 0.2 * phi) * p, c), "unloading": (up, uc),
             "strength": (np.array([4e4, P_MAX]), s)}
@@ -418,3 +437,90 @@ def test_a_packing_seed_that_cannot_be_placed_is_replaced_reproducibly():
     assert placeable_config(base, off_values(), 18001)["seed"] == 18001
     with pytest.raises(ValueError, match="packing seed 18003: no random placement in 1 tries"):
         placeable_config(base, off_values(), 18003, tries=1)
+
+
+def _conditional_model():
+    """Plasticity probed at 0.5 (transmission ratio -0.2 x 0.3); adhesion probed at 0.8 with
+    plasticity on at 0.5 (the same ratio, and the unloading recovery 11 times that of the
+    plasticity runs)."""
+    U = np.linspace(0, 1, 7)[:, None]
+    design = [_curves(u, 0.0, 0) for u in U[:, 0]]
+    seeds = (-1, 0, 1)
+    refs = [_curves(0.5, 0.0, k) for k in seeds]
+    probes = {"plasticity": [_curves(0.5, 0.3, k) for k in seeds],
+              "adhesion": [_curves(0.5, 0.3, k, gain=10.0) for k in seeds]}  # fmt: skip
+    model = DEMModel(_space(), U, design, refs, probes, {"plasticity": 0.5, "adhesion": 0.8}, np.array([0.5]),
+                     conditional={"adhesion": ("plasticity", 0.5)})  # fmt: skip
+    cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
+    layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in seeds]), cfg)
+    return model, layout, probes
+
+
+@pytest.mark.parametrize("phi_p", [0.0, 0.125, 0.5, 0.8])
+def test_a_conditional_effect_acts_with_the_effect_it_needs_by_the_eepa_square_root(phi_p):
+    """r_adhesion(phi; phi_p) = sqrt(phi_p / 0.5) (phi / 0.8) D, D the adhesion probe runs minus
+    the plasticity probe runs of the same seeds; nothing while plasticity is off."""
+    model, layout, probes = _conditional_model()
+    assert {c.name: c.needs for c in model.candidates} == {"plasticity": (), "adhesion": ("plasticity",)}
+    th = np.array([0.4])
+    v = {k: layout.mean_vector(curveset_of(r)) for k, r in probes.items()}
+    D = v["adhesion"] - v["plasticity"]
+    unl = layout.observable == "unloading_volume_reduction"
+    assert np.all(np.abs(D[unl]) > 0) and np.max(np.abs(D[~unl])) < 1e-12
+    plastic = model.predict(th, {"plasticity": phi_p}, layout)
+    got = model.predict(th, {"plasticity": phi_p, "adhesion": 0.4}, layout) - plastic
+    np.testing.assert_allclose(got, math.sqrt(phi_p / 0.5) * 0.5 * D, atol=1e-12)
+
+
+def test_a_conditional_effect_is_untestable_until_the_effect_it_needs_is_in_the_model():
+    from calibration.discrepancy.fit import Problem, fit
+    from calibration.discrepancy.model import Packing
+    from calibration.discrepancy.noise import Whitener
+    from calibration.discrepancy.screening import fingerprints
+
+    model, layout, _ = _conditional_model()
+    y = model.predict(np.array([0.4]), {"plasticity": 0.3, "adhesion": 1.0}, layout)
+    W = Whitener(np.diag(np.full(layout.n_obs, 1e-4)), np.flatnonzero(layout.train))
+    for added, testable in (((), False), (("plasticity",), True)):
+        problem = Problem(Packing(model, added), layout, y, W)
+        base = fit(problem, np.random.default_rng(0), 2, max_nfev=50)
+        f = {f.name: f for f in fingerprints(problem, base, model.candidates)}["adhesion"]
+        assert f.testable is testable, f.reason
+        if not testable:
+            assert f.reason.startswith("acts only with plasticity in the model")
+            assert not np.any(f.G)  # exactly no signal while plasticity is off
+        else:
+            assert f.iota > 0.5  # the unloading: apart from theta's and plasticity's directions
+    with pytest.raises(ValueError, match="conditional effect adhesion needs probe runs"):
+        u = np.linspace(0, 1, 7)
+        DEMModel(_space(), u[:, None], [_curves(x, 0, 0) for x in u], [_curves(0.5, 0, k) for k in (0, 1)],
+                 {"adhesion": [_curves(0.5, 0, 0)]}, {"adhesion": 0.8}, np.array([0.5]),
+                 conditional={"adhesion": ("plasticity", 0.5)})  # fmt: skip
+
+
+@pytest.mark.parametrize("adhesion", [1.0, 0.0])
+def test_the_workflow_names_the_needed_effect_then_the_one_that_needs_it(adhesion):
+    """Data made by the model's own law (plasticity 0.25; adhesion 1.0 J/m2 acting through it, or
+    none): the first iteration can only name plasticity (adhesion has no signal without it), the
+    second names adhesion at its hidden strength, or finds nothing more when there is none."""
+    from calibration.discrepancy.workflow import run_discrepancy
+
+    model, _, _ = _conditional_model()
+    gain = math.sqrt(0.25 / 0.5) * (adhesion / 0.8) * 10.0  # the model's response (test above)
+    measured = curveset_of([_curves(0.4, 0.3 * 0.25 / 0.5, k, gain=gain) for k in (-1, 0, 1)])
+    cfg = {"layout": {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}},
+           "bootstrap": {"B": 100}}  # fmt: skip
+    v = run_discrepancy(model, measured, cfg, seed=1)
+    first = v["iterations"][0]
+    assert first["decision"]["effect"] == "plasticity"
+    assert first["candidates"]["adhesion"]["testable"] is False
+    assert v["decision"] == "named", v["reason"]
+    want = ["plasticity", "adhesion"] if adhesion else ["plasticity"]
+    assert v["effects"] == want and list(v["strengths"]) == want
+    assert v["iterations"][1]["candidates"]["adhesion"]["testable"] is True
+    assert v["theta_after"]["plasticity"] == pytest.approx(0.25, abs=0.01)
+    if adhesion:
+        s = v["strengths"]["adhesion"]
+        assert s["low"] < adhesion < s["high"] and s["value"] == pytest.approx(adhesion, rel=0.02)
+    else:
+        assert v["iterations"][1]["decision"]["decision"] == "none"

@@ -70,3 +70,24 @@ def test_no_correlation_gives_p_one_and_holm_never_lowers_p():
     assert res["one"]["p_holm"] == pytest.approx(min(1.0, 2 * res["one"]["p"]))  # 2 tests: Holm x 2
     with pytest.raises(ValueError, match="'short' has 3 values for 5 tablets"):
         hardness_correlations(np.arange(5.0), {"short": np.arange(3.0)})
+
+
+def test_within_stratum_correlation_removes_the_strata_levels():
+    """Two shapes: within each, hardness falls as the quantity rises (rho -1), but the harder
+    shape also has more of the quantity, so the pooled rank correlation is positive.  The
+    within-shape rho is -1; permuting within the shapes only (3! x 3! = 36 pairings, two of
+    them with |rho| = 1) gives the exact p 2/36."""
+    h = np.array([1.0, 2.0, 3.0, 11.0, 12.0, 13.0])
+    x = np.array([3.0, 2.0, 1.0, 13.0, 12.0, 11.0])
+    shape = np.array(["dual"] * 3 + ["quad"] * 3)
+    pooled = hardness_correlations(h, {"x": x})["x"]
+    assert pooled["rho"] > 0.4
+    within = hardness_correlations(h, {"x": x}, strata=shape, n_resamples=19999)["x"]
+    assert within["rho"] == pytest.approx(-1.0)
+    assert within["p"] == pytest.approx(2 / 36, abs=0.006)  # binomial sd 0.0016
+    # a shape with one finite tablet says nothing within itself: left out
+    x1 = np.array([3.0, 2.0, 1.0, 13.0, np.nan, np.nan])
+    one = hardness_correlations(h, {"x": x1}, strata=shape)["x"]
+    assert one["n"] == 3 and one["rho"] == pytest.approx(-1.0)
+    with pytest.raises(ValueError, match="2 strata labels for 6 tablets"):
+        hardness_correlations(h, {"x": x}, strata=["a", "b"])

@@ -94,10 +94,11 @@ def expected_jobs(cfg: dict) -> dict:
         per_mean = model.get("probe_seeds") or refs
         effects = model.get("effects", ["wall_friction", "rolling_resistance", "adhesion", "plasticity",
                                         "bond_strength_scatter"])  # fmt: skip
-        # adhesion has no probe runs (it needs plasticity); the strength scatter gets every seed
+        # adhesion (it needs plasticity) has probe runs only beside plasticity's; the strength
+        # scatter gets every seed
         levels = {e: len(v) if isinstance(v, list) else 1 for e, v in (model.get("probe") or {}).items()}
         probes = refs + sum((refs if e == "bond_strength_scatter" else per_mean) * levels.get(e, 1)
-                            for e in effects if e != "adhesion")  # fmt: skip
+                            for e in effects if e != "adhesion" or "plasticity" in effects)  # fmt: skip
         disc_jobs = {"disc_design_run": model.get("n_design", 8), "disc_baseline": k,
                      "disc_probe_run": k * probes, "disc_analyse": k, "disc_confirm_run": k * refs,
                      "disc_verdict": k}  # fmt: skip
