@@ -18,9 +18,11 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
 - an effect that acts only together with another one (``conditional``: adhesion, the EEPA
   surface energy, acts only on plastic contacts) is probed with that one on at its probe step
   l_p, and its response is measured against that one's probe runs of the same seeds:
-  r_k(phi; phi_p) = sqrt(phi_p / l_p) r_k|l_p(phi), zero while the needed effect is off.  The
-  square root is the EEPA law: the adhesive well 1.5 pi dgamma a_p grows with the plastic
-  contact radius a_p = sqrt(2 R* delta_p), and the plastic overlap delta_p with lambda_p;
+  r_k(phi; phi_p) = (phi_p / l_p)^e r_k|l_p(phi), zero while the needed effect is off.  The
+  power is the EEPA contact law's: the adhesive well 1.5 pi dgamma a_p grows with the plastic
+  contact radius a_p = sqrt(2 R* delta_p), and delta_p = lambda_p^(1/n) delta_max, so e =
+  1 / (2 n) (1/3 at the slope exponent n = 1.5) while the well is below its cap; at the tablet
+  scale it is the model's assumption, not a measured law;
 - the model covariance (diagonal here; correlated in the total as the measured noise is,
   :func:`calibration.discrepancy.noise.model_part`): the surrogate's latent variance plus
   Sigma_DEM, the packing-seed variance of one run from the reference runs (the design runs share
@@ -35,8 +37,6 @@ such as the shear modulus are uniform in the log); :meth:`DEMModel.physical` con
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -70,9 +70,10 @@ class DEMModel:
         untestable (they require a layout feature no data carry)
     levels : ``{effect: [(level, [run_curves dicts]), ...]}``: more probe levels above the
         step (ascending), item K of each sharing the packing of ``reference[K]``
-    conditional : ``{effect: (needed effect, its level)}``: effects of ``probes`` whose runs had
-        the needed effect on at that level (its probe step); their response is measured against
-        the needed effect's probe runs and scales with it (module docstring)
+    conditional : ``{effect: (needed effect, its level, power e)}``: effects of ``probes``
+        whose runs had the needed effect on at that level (its probe step); their response is
+        measured against the needed effect's probe runs and scales as (phi_needed / level)^e
+        (module docstring)
     """
 
     def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
@@ -88,11 +89,12 @@ class DEMModel:
         self.reference = list(reference)
         self.probes = {k: list(v) for k, v in probes.items()}
         self.probe_steps = dict(probe_steps)
-        self.conditional = {k: (str(n), float(lv)) for k, (n, lv) in (conditional or {}).items()}
-        for k, (n, lv) in self.conditional.items():
-            if k not in self.probes or n not in self.probes or n in self.conditional or lv <= 0:
+        self.conditional = {k: (str(n), float(lv), float(e)) for k, (n, lv, e) in (conditional or {}).items()}
+        for k, (n, lv, e) in self.conditional.items():
+            if k not in self.probes or n not in self.probes or n in self.conditional or lv <= 0 or e <= 0:
                 raise ValueError(f"conditional effect {k} needs probe runs of itself and of {n} "
-                                 f"(not itself conditional) at a level > 0, got {lv}")  # fmt: skip
+                                 f"(not itself conditional) at a level > 0 and a power > 0, got "
+                                 f"{lv}, {e}")  # fmt: skip
             if len(self.probes[n]) < len(self.probes[k]):
                 raise ValueError(f"conditional effect {k}: {len(self.probes[k])} probe runs but only "
                                  f"{len(self.probes[n])} of {n} to compare them with")  # fmt: skip
@@ -241,8 +243,8 @@ class DEMModel:
                 continue
             scale = 1.0
             if k in self.conditional:  # acts only with the needed effect (module docstring)
-                need, level = self.conditional[k]
-                scale = math.sqrt(max(float(phi.get(need, 0.0)), 0.0) / level)
+                need, level, power = self.conditional[k]
+                scale = (max(float(phi.get(need, 0.0)), 0.0) / level) ** power
             if scale > 0:
                 m = m + scale * self._response(parts, k, float(v))
         return m

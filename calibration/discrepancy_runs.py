@@ -38,8 +38,8 @@ from .effects import EFFECTS, effect_values, off_values
 from .parameters import ParameterSpace
 from .run_curves import run_curves
 
-__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "parse_probe", "parse_probe_level", "probe_effects",
-           "probe_names", "run_point", "unprobed"]
+__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "needs_power", "parse_probe", "parse_probe_level",
+           "probe_effects", "probe_names", "run_point", "unprobed"]
 
 _DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
              "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
@@ -166,6 +166,19 @@ def unprobed(setup: DiscrepancySetup) -> dict:
     """``{effect: NEEDS[effect]}`` of the setup's effects of :data:`NEEDS` whose needed effect
     is not among the setup's effects: they get no probe runs."""
     return {e: NEEDS[e] for e in setup.effects if e in NEEDS and NEEDS[e][0] not in setup.effects}
+
+
+def needs_power(setup: DiscrepancySetup, effect: str) -> float:
+    """The power e of an effect of :data:`NEEDS` in the strength of the effect it needs
+    (:class:`calibration.dem_model.DEMModel` ``conditional``).  Adhesion: the EEPA adhesive well
+    grows with the plastic contact radius, sqrt(delta_p), and delta_p = lambda_p^(1/n)
+    delta_max, so e = 1 / (2 n); n is the species' slope exponent in the run config (default
+    1.5; the mean over the species when they differ)."""
+    if effect != "adhesion":
+        raise ValueError(f"no power law for {effect!r}: only adhesion needs another effect")
+    cfg = setup.run_config(np.full(setup.space.dim, 0.5), {}, setup.seed)
+    ns = [float((sp.get("interaction") or {}).get("slope_exponent", 1.5)) for sp in cfg.get("species") or []]
+    return 1.0 / (2.0 * float(np.mean(ns or [1.5])))
 
 
 def probe_effects(setup: DiscrepancySetup, name: str) -> dict[str, float]:

@@ -32,6 +32,7 @@ from calibration.discrepancy_runs import (
     NEEDS,
     DiscrepancySetup,
     load_curves,
+    needs_power,
     parse_probe_level,
     probe_effects,
     probe_names,
@@ -188,8 +189,9 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
             # a level whose run stopped early is left out (its knot is dropped, the curve stays)
             levels[e] = [(lv, rs) for lv, rs in more if all(r is not None for r in rs)]
     # an effect that needs another is measured against that one's probe runs: without them, none
-    conditional = {e: (NEEDS[e][0], setup.probe_step(NEEDS[e][0])) for e in probes if e in NEEDS}
-    for e, (need, _) in list(conditional.items()):
+    conditional = {e: (NEEDS[e][0], setup.probe_step(NEEDS[e][0]), needs_power(setup, e))
+                   for e in probes if e in NEEDS}  # fmt: skip
+    for e, (need, _, _) in list(conditional.items()):
         if need not in probes:
             del probes[e], conditional[e]
             levels.pop(e, None)

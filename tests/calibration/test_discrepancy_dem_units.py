@@ -17,7 +17,14 @@ from scipy.special import gamma
 from calibration.dem_config import point_config, read_value
 from calibration.dem_model import DEMModel
 from calibration.discrepancy.observations import Layout
-from calibration.discrepancy_runs import DiscrepancySetup, parse_probe, probe_effects, probe_names, unprobed
+from calibration.discrepancy_runs import (
+    DiscrepancySetup,
+    needs_power,
+    parse_probe,
+    probe_effects,
+    probe_names,
+    unprobed,
+)
 from calibration.effects import effect_values, off_values, parse_effects, weibull_modulus_for_cv
 from calibration.parameters import ParameterSpace
 from calibration.run_curves import run_curves
@@ -183,6 +190,7 @@ def test_an_effect_that_needs_another_is_probed_with_it_on():
     assert probe_effects(both, "plasticity_s1") == {"plasticity": 0.4}
     assert probe_effects(both, "ref_s1") == {}
     assert unprobed(both) == {}
+    assert needs_power(both, "adhesion") == pytest.approx(1 / 3)  # 1 / (2 n), n = 1.5 (the default)
     alone = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 2,
                                         "effects": ["wall_friction", "adhesion"]})  # fmt: skip
     assert probe_names(alone) == ["ref_s1", "ref_s2", "wall_friction_s1", "wall_friction_s2"]
@@ -450,15 +458,15 @@ def _conditional_model():
     probes = {"plasticity": [_curves(0.5, 0.3, k) for k in seeds],
               "adhesion": [_curves(0.5, 0.3, k, gain=10.0) for k in seeds]}  # fmt: skip
     model = DEMModel(_space(), U, design, refs, probes, {"plasticity": 0.5, "adhesion": 0.8}, np.array([0.5]),
-                     conditional={"adhesion": ("plasticity", 0.5)})  # fmt: skip
+                     conditional={"adhesion": ("plasticity", 0.5, 1 / 3)})  # fmt: skip
     cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
     layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in seeds]), cfg)
     return model, layout, probes
 
 
 @pytest.mark.parametrize("phi_p", [0.0, 0.125, 0.5, 0.8])
-def test_a_conditional_effect_acts_with_the_effect_it_needs_by_the_eepa_square_root(phi_p):
-    """r_adhesion(phi; phi_p) = sqrt(phi_p / 0.5) (phi / 0.8) D, D the adhesion probe runs minus
+def test_a_conditional_effect_acts_with_the_effect_it_needs_by_the_eepa_power_law(phi_p):
+    """r_adhesion(phi; phi_p) = (phi_p / 0.5)^(1/3) (phi / 0.8) D, D the adhesion probe runs minus
     the plasticity probe runs of the same seeds; nothing while plasticity is off."""
     model, layout, probes = _conditional_model()
     assert {c.name: c.needs for c in model.candidates} == {"plasticity": (), "adhesion": ("plasticity",)}
@@ -469,7 +477,7 @@ def test_a_conditional_effect_acts_with_the_effect_it_needs_by_the_eepa_square_r
     assert np.all(np.abs(D[unl]) > 0) and np.max(np.abs(D[~unl])) < 1e-12
     plastic = model.predict(th, {"plasticity": phi_p}, layout)
     got = model.predict(th, {"plasticity": phi_p, "adhesion": 0.4}, layout) - plastic
-    np.testing.assert_allclose(got, math.sqrt(phi_p / 0.5) * 0.5 * D, atol=1e-12)
+    np.testing.assert_allclose(got, (phi_p / 0.5) ** (1 / 3) * 0.5 * D, atol=1e-12)
 
 
 def test_a_conditional_effect_is_untestable_until_the_effect_it_needs_is_in_the_model():
@@ -495,7 +503,7 @@ def test_a_conditional_effect_is_untestable_until_the_effect_it_needs_is_in_the_
         u = np.linspace(0, 1, 7)
         DEMModel(_space(), u[:, None], [_curves(x, 0, 0) for x in u], [_curves(0.5, 0, k) for k in (0, 1)],
                  {"adhesion": [_curves(0.5, 0, 0)]}, {"adhesion": 0.8}, np.array([0.5]),
-                 conditional={"adhesion": ("plasticity", 0.5)})  # fmt: skip
+                 conditional={"adhesion": ("plasticity", 0.5, 1 / 3)})  # fmt: skip
 
 
 @pytest.mark.parametrize("adhesion", [1.0, 0.0])
@@ -506,7 +514,7 @@ def test_the_workflow_names_the_needed_effect_then_the_one_that_needs_it(adhesio
     from calibration.discrepancy.workflow import run_discrepancy
 
     model, _, _ = _conditional_model()
-    gain = math.sqrt(0.25 / 0.5) * (adhesion / 0.8) * 10.0  # the model's response (test above)
+    gain = (0.25 / 0.5) ** (1 / 3) * (adhesion / 0.8) * 10.0  # the model's response (test above)
     measured = curveset_of([_curves(0.4, 0.3 * 0.25 / 0.5, k, gain=gain) for k in (-1, 0, 1)])
     cfg = {"layout": {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}},
            "bootstrap": {"B": 100}}  # fmt: skip
