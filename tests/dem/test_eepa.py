@@ -8,6 +8,7 @@ the adhesive branch on a new k2 line through the turning point.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -124,3 +125,26 @@ def test_reduces_to_hertz_without_plasticity_and_adhesion():
     f, _ = drive(table, np.r_[d, d[::-1]])
     e_eff = table[0, 0, 0]
     np.testing.assert_allclose(f, (4 / 3) * e_eff * math.sqrt(R_EFF) * np.r_[d, d[::-1]] ** 1.5, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n", [1.0, 1.5])  # at n = 2 this contact is at the cap 0.5 k2 dp^n
+def test_adhesive_well_grows_as_the_plasticity_ratio_to_one_over_2n(n):
+    """The discrepancy workflow scales adhesion's response with plasticity by (lam / lam_probe)^e,
+    e = 1 / (2 n) (calibration.discrepancy_runs.needs_power): the well f0 - f_min of a loaded
+    and unloaded contact at a fixed d_max, at plasticity ratios 0.2 and 0.4 (uncapped well)."""
+    from calibration.discrepancy_runs import DiscrepancySetup, needs_power
+
+    f0, dgamma, dmax = -0.002, 0.05, 3e-6
+    wells = []
+    for lam in (0.2, 0.4):
+        table, _ = make_table(plasticity_ratio=lam, pull_off_force=f0, surface_energy=dgamma,
+                              slope_exponent=n, tensile_exponent=1.5)  # fmt: skip
+        f, _ = drive(table, np.r_[np.linspace(1e-9, dmax, 300), np.linspace(dmax, 1e-9, 4000)])
+        wells.append(f0 - f.min())
+    assert wells[1] / wells[0] == pytest.approx(2.0 ** (1 / (2 * n)), rel=5e-3)
+    template = Path(__file__).resolve().parents[2] / "data/reference/templates/pgs.yaml"
+    space = [{"name": "g", "low": 6e6, "high": 2.5e7, "units": "Pa", "scale": "log",
+              "target": "species.pgs.shear_modulus"}]  # fmt: skip
+    over = {"species.pgs.interaction.slope_exponent": n}
+    setup = DiscrepancySetup.from_dict({"template": str(template), "parameters": space, "overrides": over})
+    assert needs_power(setup, "adhesion") == pytest.approx(1 / (2 * n))
