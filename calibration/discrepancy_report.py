@@ -130,6 +130,8 @@ def dataset_markdown(ds, figure_dir: str = "discrepancy") -> str:
     cases = [str(c) for c in ds["dcase"].values]
     for c in cases:
         eff = str(ds["disc_effect"].sel(dcase=c).values) or "-"
+        if "disc_effects" in ds and " + " in str(ds["disc_effects"].sel(dcase=c).values):
+            eff = str(ds["disc_effects"].sel(dcase=c).values)  # the strength column is the first's
         lo, hi = num("disc_strength_low", c), num("disc_strength_high", c)
         strength = f"{num('disc_strength', c)} [{lo}, {hi}]" if eff != "-" else "-"
         lines.append(f"| {c} | {ds['disc_decision'].sel(dcase=c).values} | {eff} | {strength} | "

@@ -282,7 +282,8 @@ class Layout:
                 raise ValueError("the layout has unloading (S4) but the curve set has none")
             for r, (up, c) in enumerate(cs.unloading):
                 o = np.argsort(up, kind="stable")
-                rows[r, sel] = _interp(up[o], c[o], self.x[sel], f"unloading replicate {r + 1}")
+                rows[r, sel] = _interp(up[o], c[o], self.x[sel], f"unloading replicate {r + 1}",
+                                       low_tol=RELEASE_TOLERANCE)
         sel = self.observable == "strength_mean"
         if sel.any():
             if cs.strength is None:
@@ -364,14 +365,21 @@ def _strength_log_sd(layout: Layout, cs: CurveSet) -> tuple[np.ndarray, np.ndarr
 # model run overshoots its target pressure by a slightly different amount (seen: samples to
 # 0.1276 MPa, grid to 0.1277 MPa), which must not stop the analysis.
 END_TOLERANCE = 5e-3
+# The same below the lowest sample of an unloading curve: a run's last record before the punch
+# leaves the tablet is up to one record interval before the release (seen: a run with plasticity
+# ratio 0.85 released between 13.6 kPa and 0 of a 127 kPa peak, the grid from 9.7 kPa); the
+# volume reduction at release is held there, at most this fraction of the peak pressure.
+RELEASE_TOLERANCE = 0.05
 
 
-def _interp(x, y, grid, what: str) -> np.ndarray:
+def _interp(x, y, grid, what: str, low_tol: float | None = None) -> np.ndarray:
     """``y(x)`` on ``grid`` (linear); the grid may pass the samples' ends by ``END_TOLERANCE`` x
-    max(x), beyond that it is an error that names both ranges [MPa]."""
+    max(x) (below the lowest sample by ``low_tol`` x max(x) where given), the end value held;
+    beyond that it is an error that names both ranges [MPa]."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     tol = END_TOLERANCE * abs(x.max()) if len(x) else 0.0
-    if len(x) < 2 or grid.min() < x.min() - tol or grid.max() > x.max() + tol:
+    tol_low = tol if low_tol is None else max(tol, low_tol * abs(x.max()) if len(x) else 0.0)
+    if len(x) < 2 or grid.min() < x.min() - tol_low or grid.max() > x.max() + tol:
         raise ValueError(
             f"{what}: samples span [{x.min() / 1e6:.4g}, {x.max() / 1e6:.4g}] MPa, the layout grid "
             f"needs [{grid.min() / 1e6:.4g}, {grid.max() / 1e6:.4g}] MPa"

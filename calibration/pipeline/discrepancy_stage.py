@@ -346,6 +346,9 @@ def verdict_dataset(verdicts: dict):
     one = [verdicts[c] for c in cases]
     ds["disc_decision"] = ("dcase", [v["decision"] for v in one], {"long_name": "discrepancy decision"})
     ds["disc_effect"] = ("dcase", [v.get("effect") or "" for v in one], {"long_name": "named effect"})
+    ds["disc_effects"] = ("dcase", [" + ".join(v.get("effects") or []) for v in one],
+                          {"long_name": "every added effect in the order named (adhesion only after "
+                                        "plasticity)"})  # fmt: skip
     for key in ("value", "low", "high"):
         name = "disc_strength" + ("" if key == "value" else f"_{key}")
         ds[name] = ("dcase", [_num((v.get("strength") or {}).get(key)) for v in one],

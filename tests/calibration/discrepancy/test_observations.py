@@ -163,3 +163,20 @@ def test_log_sd_variance_is_the_sampling_variance_of_the_bias_corrected_log_sd(d
     if dof <= 5:
         assert abs(ln_s.var() - 1 / (2 * dof)) > 0.15 * ln_s.var()
     assert np.isnan(log_sd_variance(0)) and np.isnan(log_sd_variance(0.5))
+
+
+def test_an_unloading_curve_may_end_above_the_grid_by_its_release_and_no_more():
+    """A run whose last unloading record is 13.6 kPa (of 127) before the punch leaves: the grid
+    from 9.7 kPa holds the release value there (3 % of the peak < RELEASE_TOLERANCE); a curve
+    that stops at 20 % of its peak is still an error."""
+    from calibration.discrepancy.observations import RELEASE_TOLERANCE, _interp
+
+    x = np.linspace(13.6e3, 127e3, 30)
+    y = 0.7 - 1e-7 * x
+    grid = np.array([9.7e3, 50e3])
+    got = _interp(x, y, grid, "unloading", low_tol=RELEASE_TOLERANCE)
+    assert got.tolist() == pytest.approx([0.7 - 1e-7 * 13.6e3, 0.7 - 1e-7 * 50e3])
+    with pytest.raises(ValueError, match="samples span"):
+        _interp(x, y, grid, "loading")  # the loading curve keeps the 0.5 % tolerance
+    with pytest.raises(ValueError, match="samples span"):
+        _interp(np.linspace(25.4e3, 127e3, 30), y, grid, "unloading", low_tol=RELEASE_TOLERANCE)
