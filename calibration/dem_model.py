@@ -64,7 +64,8 @@ class DEMModel:
         the run stopped early and is left out)
     reference : run_curves dicts of the base model at ``theta_ref`` (unit cube), one per seed
     probes : ``{effect: [run_curves dicts]}`` at ``theta_ref`` with the effect at its probe
-        step, item K sharing the packing of ``reference[K]``
+        step, item K sharing the packing of ``reference[K]``; None for a run that stopped early
+        (that seed is left out of the effect's differences, with its base run)
     probe_steps : ``{effect: step}``
     unprobed : ``{effect: (the effect it needs, why)}``: candidates without probe runs, listed as
         untestable (they require a layout feature no data carry)
@@ -88,6 +89,9 @@ class DEMModel:
         self.design_runs = [design_runs[i] for i in keep]
         self.reference = list(reference)
         self.probes = {k: list(v) for k, v in probes.items()}
+        for k, v in list(self.probes.items()):
+            if sum(r is not None for r in v) < 1:
+                raise ValueError(f"effect {k}: no probe run finished")
         self.probe_steps = dict(probe_steps)
         self.conditional = {k: (str(n), float(lv), float(e)) for k, (n, lv, e) in (conditional or {}).items()}
         for k, (n, lv, e) in self.conditional.items():
@@ -95,9 +99,6 @@ class DEMModel:
                 raise ValueError(f"conditional effect {k} needs probe runs of itself and of {n} "
                                  f"(not itself conditional) at a level > 0 and a power > 0, got "
                                  f"{lv}, {e}")  # fmt: skip
-            if len(self.probes[n]) < len(self.probes[k]):
-                raise ValueError(f"conditional effect {k}: {len(self.probes[k])} probe runs but only "
-                                 f"{len(self.probes[n])} of {n} to compare them with")  # fmt: skip
         self.levels = {k: sorted(((float(lv), list(r)) for lv, r in v), key=lambda t: t[0])
                        for k, v in (levels or {}).items() if k in self.probes}  # fmt: skip
         for k, v in self.levels.items():
@@ -145,19 +146,23 @@ class DEMModel:
         ref_rows = None
         if len(self.reference) > 1:
             ref_rows = layout.vectors(curveset(self.reference, self.punch_speed))
+        def pairs(runs, base):  # the seeds where both the run and its base run finished
+            idx = [i for i, r in enumerate(runs) if r is not None and i < len(base) and base[i] is not None]
+            return [runs[i] for i in idx], [base[i] for i in idx]
+
         def shift(runs, base):  # D: the runs' mean vector minus that of the base runs of their seeds
-            base_n = curveset(base[: len(runs)], self.punch_speed)
-            return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(base_n)
+            runs, base = pairs(runs, base)
+            return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(
+                curveset(base, self.punch_speed))
 
         prints, print_noise, knots = {}, {}, {}
         for k, runs in self.probes.items():
             base = self.probes[self.conditional[k][0]] if k in self.conditional else self.reference
-            base_rows = ref_rows
-            if k in self.conditional and ref_rows is not None:
-                base_rows = layout.vectors(curveset(base, self.punch_speed))
             d = shift(runs, base) / self.probe_steps[k]
             prints[k] = np.where(np.isfinite(d), d, 0.0)
-            print_noise[k] = self._print_noise(layout, k, runs, base_rows, base)
+            runs_k, base_k = pairs(runs, base)
+            base_rows = None if ref_rows is None else layout.vectors(curveset(base_k, self.punch_speed))
+            print_noise[k] = self._print_noise(layout, k, runs_k, base_rows, base_k)
             knots[k] = [(self.probe_steps[k], prints[k] * self.probe_steps[k])]
             for lv, more in self.levels.get(k, ()):
                 D = shift(more, base)

@@ -145,6 +145,11 @@ def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: 
     return data
 
 
+#: finished probe runs (seeds) an effect needs at a level, else that level (the step: the
+#: effect) is left out
+MIN_PROBE_SEEDS = 2
+
+
 def probe_theta(setup: DiscrepancySetup, out: Path) -> np.ndarray:
     """Where the reference and probe runs are: theta0 of ``out/baseline.json``, or the design
     centre (``probe_at: centre``)."""
@@ -182,12 +187,14 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
             continue
         ks = k_ref if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
         runs = [curves[f"{e}_s{k}"] for k in ks]
-        if all(r is not None for r in runs):
+        # a seed whose probe run stopped early (a tablet held by the punch) is left out of the
+        # effect's differences; the effect needs two finished seeds (its fingerprint's scatter)
+        if sum(r is not None for r in runs) >= MIN_PROBE_SEEDS:
             probes[e] = runs
             more = [(lv, [curves[f"{e}_L{j}_s{k}"] for k in ks])
                     for j, lv in enumerate(setup.probe_levels(e)[1:], start=2)]  # fmt: skip
-            # a level whose run stopped early is left out (its knot is dropped, the curve stays)
-            levels[e] = [(lv, rs) for lv, rs in more if all(r is not None for r in rs)]
+            # a level with fewer finished seeds is left out (its knot is dropped, the curve stays)
+            levels[e] = [(lv, rs) for lv, rs in more if sum(r is not None for r in rs) >= MIN_PROBE_SEEDS]
     # an effect that needs another is measured against that one's probe runs: without them, none
     conditional = {e: (NEEDS[e][0], setup.probe_step(NEEDS[e][0]), needs_power(setup, e))
                    for e in probes if e in NEEDS}  # fmt: skip
@@ -216,8 +223,15 @@ def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: d
         if all(v is not None for v in u):
             verdict[key + "_physical"] = model.physical(np.asarray(u, float))
     verdict["skipped_effects"] = [e for e in setup.effects if e not in model.probes]
+    metas = {n: probe_dir(setup, design_out, out) / "probe" / f"{n}.json" for n in probe_names(setup)}
+    verdict["probe_runs_stopped"] = {n: json.loads(m.read_text()).get("message", "")
+                                     for n, m in metas.items() if _stopped(m)}  # fmt: skip
     _write_json(path, verdict)
     return verdict
+
+
+def _stopped(meta: Path) -> bool:
+    return meta.is_file() and json.loads(meta.read_text()).get("status") != "ok"
 
 
 def confirm_names(setup: DiscrepancySetup) -> list[str]:

@@ -532,3 +532,29 @@ def test_the_workflow_names_the_needed_effect_then_the_one_that_needs_it(adhesio
         assert s["low"] < adhesion < s["high"] and s["value"] == pytest.approx(adhesion, rel=0.02)
     else:
         assert v["iterations"][1]["decision"]["decision"] == "none"
+
+
+def test_a_probe_seed_that_stopped_is_left_out_with_its_reference():
+    """Probe seed 2 of 3 stopped early (None): the fingerprint and its noise are those of seeds 1
+    and 3 against references 1 and 3 alone; the seed scatter still has all three references."""
+    U = np.linspace(0, 1, 7)[:, None]
+    design = [_curves(u, 0.0, 0) for u in U[:, 0]]
+    refs = [_curves(0.5, 0.0, k) for k in (-1, 0, 1)]
+    probes = [_curves(0.5, 0.3 * (1 + dk), k) for dk, k in zip((-0.5, 0, 0.5), (-1, 0, 1), strict=True)]
+    gap = DEMModel(_space(), U, design, refs, {"wall_friction": [probes[0], None, probes[2]]},
+                   {"wall_friction": 0.3}, np.array([0.5]))  # fmt: skip
+    two = DEMModel(_space(), U, design, [refs[0], refs[2]], {"wall_friction": [probes[0], probes[2]]},
+                   {"wall_friction": 0.3}, np.array([0.5]))  # fmt: skip
+    cfg = {"loading_segments": {"S1": [0.03, 0.1], "S2": [0.1, 0.4], "S3": [0.4, 0.95]}}
+    layout = Layout.from_measured(curveset_of([_curves(0.4, 0.2, k) for k in (-1, 0, 1)]), cfg)
+    th = np.array([0.4])
+    d_gap = gap.predict(th, {"wall_friction": 0.2}, layout) - gap.predict(th, {}, layout)
+    d_two = two.predict(th, {"wall_friction": 0.2}, layout) - two.predict(th, {}, layout)
+    np.testing.assert_allclose(d_gap, d_two, atol=1e-12)
+    ratio = layout.observable == "transmission_ratio"
+    np.testing.assert_allclose(d_gap[ratio], -0.2 * 0.2, atol=1e-12)  # mean of 0.5x and 1.5x the effect
+    np.testing.assert_allclose(gap.fingerprint_noise(layout)["wall_friction"],
+                               two.fingerprint_noise(layout)["wall_friction"], atol=1e-12)  # fmt: skip
+    with pytest.raises(ValueError, match="effect wall_friction: no probe run finished"):
+        DEMModel(_space(), U, design, refs, {"wall_friction": [None, None, None]}, {"wall_friction": 0.3},
+                 np.array([0.5]))  # fmt: skip
