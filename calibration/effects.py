@@ -63,6 +63,12 @@ class Effect:
 # the tops of their ranges made the tiny Tier-B MDEs honest with 6 probe seeds, but at the micro
 # scale with 3 seeds it named rolling resistance on 2 of 4 no-effect data sets (0 of 4 with
 # 0.2), so the defaults stay; a setup's ``probe:`` can set them (README.md, Tier-B).
+# Adhesion is probed with plasticity on at plasticity's step (calibration.discrepancy_runs.NEEDS)
+# and at 0.4 J/m2: in the base model's frictionless die a cohesive tablet can stay on the
+# rising upper punch (its pull-off force), and the run stops.  Tiny scale, 2026-12-25: with
+# plasticity 0.5, at 0.8 J/m2 2 of 4 probe runs at the design centre stuck (0 of 3 at a fitted
+# theta0), at 0.4 1 of 4 (the same packing stuck again at 0.37 with the final model); data
+# runs at 1.0 J/m2 stuck on their first replicate twice.
 EFFECTS: dict[str, Effect] = {
     e.name: e
     for e in (
@@ -70,7 +76,7 @@ EFFECTS: dict[str, Effect] = {
                "particle-die wall sliding friction", separating=("transmission",)),
         Effect("rolling_resistance", "1", 0.5, 0.2, ("species.*.interaction.rolling_friction",),
                "particle-particle rolling friction (constant torque)", separating=("loading_S1",)),
-        Effect("adhesion", "J/m2", 2.0, 0.8, ("species.*.interaction.surface_energy",),
+        Effect("adhesion", "J/m2", 2.0, 0.4, ("species.*.interaction.surface_energy",),
                "EEPA surface energy (adhesion growing with the plastic contact area)",
                separating=("unloading", "strength")),
         Effect("plasticity", "1", 0.9, 0.5, ("species.*.interaction.plasticity_ratio",),

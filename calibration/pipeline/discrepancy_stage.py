@@ -12,7 +12,8 @@ discrepancy``), under ``out`` (``results/discrepancy/<case>`` in the workflow):
 5. ``confirm/sK.nc``: the final model (theta, the named effects at their strengths; the base
    model at theta0 when nothing is named) run by the real DEM at the reference seeds;
 6. ``verdict.json``: the analysis plus ``confirmation``: the held-out gap of the DEM runs
-   themselves, before (reference runs at theta0) and after (confirmation runs), with the
+   themselves, before (reference runs at theta0) and after (confirmation runs; the seeds where
+   both finished, at least two), with the
    measured data's Sigma; ``confirmed`` says whether the real DEM closes the gap too.
 
 Every file is written atomically and a step whose file exists is not redone, so an interrupted
@@ -275,8 +276,13 @@ def verdict(setup: DiscrepancySetup, measured_dir, analysis: dict, out: Path, de
     pdir = probe_dir(setup, design_out, out)
     ref = [load_curves(pdir / "probe" / f"ref_s{k[1:]}.nc") for k in confirm_names(setup)]
     conf = [load_curves(out / "confirm" / f"{k}.nc") for k in confirm_names(setup)]
-    block = {"runs": confirm_names(setup), "usable": int(sum(c is not None for c in conf))}
-    if all(c is not None for c in conf):
+    # the seeds where both the confirmation run and the reference run finished (common random
+    # numbers: before and after on the same packings); two at least
+    keep = [i for i, (r, c) in enumerate(zip(ref, conf, strict=True)) if r is not None and c is not None]
+    block = {"runs": confirm_names(setup), "usable": len(keep),
+             "compared": [confirm_names(setup)[i] for i in keep]}  # fmt: skip
+    if len(keep) >= MIN_PROBE_SEEDS:
+        ref, conf = [ref[i] for i in keep], [conf[i] for i in keep]
         m_before = layout.mean_vector(curveset(ref, measured.punch_speed))
         m_after = layout.mean_vector(curveset(conf, measured.punch_speed))
         before, after = heldout_gap(y, m_before, sigma, layout), heldout_gap(y, m_after, sigma, layout)

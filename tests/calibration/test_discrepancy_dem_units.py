@@ -186,7 +186,7 @@ def test_an_effect_that_needs_another_is_probed_with_it_on():
                                        "probe": {"plasticity": 0.4}})  # fmt: skip
     names = probe_names(both)
     assert names == ["ref_s1", "ref_s2", "plasticity_s1", "plasticity_s2", "adhesion_s1", "adhesion_s2"]
-    assert probe_effects(both, "adhesion_s2") == {"adhesion": 0.8, "plasticity": 0.4}
+    assert probe_effects(both, "adhesion_s2") == {"adhesion": 0.4, "plasticity": 0.4}
     assert probe_effects(both, "plasticity_s1") == {"plasticity": 0.4}
     assert probe_effects(both, "ref_s1") == {}
     assert unprobed(both) == {}
