@@ -1,0 +1,51 @@
+"""Adhesion after plasticity on data from the DEM engine (marker ``slow``: 40 press runs of 250
+primaries, about 25 minutes on two cores; run with ``pytest -m slow``).
+
+``tests/data/discrepancy/tiny_plasticity_adhesion`` was made by ``tabletdem synthesize
+--effect plasticity=0.8 --effect adhesion=0.6 --seed 6 --noise 1 --setup
+config/discrepancy/tiny.yaml --set particles.primary_radius=2.2e-5`` (its ``metadata.yaml``).
+The model side (``config/discrepancy/tiny_adhesion.yaml``) runs here for real.  Adhesion acts
+only on plastic contacts, so the first iteration can name only plasticity and the second
+adhesion.  Measured 2026-12-25 with this set-up and these data
+(docs/measurements/discrepancy_adhesion_2026-12-25.md): both named, plasticity 0.50 [0.45,
+0.52], adhesion 0.37 [0.30, 0.44] J/m2, held-out D 1.56 -> 0.  The strengths are below the
+hidden ones (the base parameters absorb part of the effect), so they are not checked against
+the truth here, only the names, the order and the gap.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+from calibration.pipeline import discrepancy_stage as stage
+
+pytestmark = pytest.mark.slow
+
+ROOT = Path(__file__).resolve().parents[2]
+SETUP = ROOT / "config/discrepancy/tiny_adhesion.yaml"
+DATA = ROOT / "tests/data/discrepancy/tiny_plasticity_adhesion"
+
+
+def test_the_bundled_data_hide_plasticity_and_adhesion():
+    meta = yaml.safe_load((DATA / "metadata.yaml").read_text())
+    assert meta["synthetic"] is True and meta["replicates"] == 3
+    assert meta["provenance"]["effects"] == {"plasticity": 0.8, "adhesion": 0.6}
+
+
+def test_plasticity_then_adhesion_are_named_and_the_gap_closes(tmp_path):
+    v = stage.run_all(SETUP, DATA, tmp_path / "case", root=ROOT, design_out=tmp_path, jobs=2)
+    first = v["iterations"][0]
+    assert first["candidates"]["adhesion"]["testable"] is False  # no signal without plasticity
+    assert v["decision"] == "named", v["reason"]
+    assert v["effects"] == ["plasticity", "adhesion"]
+    assert v["iterations"][1]["candidates"]["adhesion"]["testable"] is True
+    for e, upper in (("plasticity", 0.9), ("adhesion", 2.0)):
+        s = v["strengths"][e]
+        assert 0.0 < s["low"] < s["value"] < s["high"] < upper
+    before, after = v["gap_before"]["all"]["overall"]["D"], v["gap_after"]["all"]["overall"]["D"]
+    assert after < 0.5 * before
+    conf = v["confirmation"]
+    assert conf["usable"] >= 2 and conf["confirmed"] is True
