@@ -11,6 +11,10 @@ no-effect data and the held-out gap closure, and writes ``benchmarks/out/discrep
     PYTHONPATH=. python benchmarks/discrepancy/tier_b.py --setup config/discrepancy/micro.yaml \\
         --cells none wall_friction=0.4 plasticity=0.5 --seeds 11 12 --finer 2.3e-5
 
+A cell may hide two effects (``plasticity=0.8,adhesion=0.6``: adhesion acts only on plastic
+contacts, so it can be named only after plasticity); ``exact_set_in_library`` counts the cells
+where the named effects are exactly the hidden ones.
+
 Every DEM run stays in ``--work`` (default ``benchmarks/out/tier_b``), so a rerun resumes.
 Cost: one cell is ``replicates`` data runs plus the analysis; at the micro scale about 25 s
 per run on one core, at the tiny scale about 45 s.
@@ -94,6 +98,7 @@ def main(argv=None) -> int:
                 gc = ((v.get("gap_closure") or {}).get("all") or {}).get("overall")
                 rows.append({"cell": cell, "hidden": sorted(effects) or ["none"], "noise": noise,
                              "seed": seed, "decision": v["decision"], "effect": v["effect"],
+                             "effects": list(v.get("effects") or []),
                              "strength": (v.get("strength") or {}).get("value"), "gap_closure": gc,
                              "wall_s": time.perf_counter() - t0, **_hidden_mde(v, effects)})  # fmt: skip
                 print(f"{name}: {v['decision']} {v['effect'] or ''} closure {gc}", flush=True)
@@ -123,6 +128,9 @@ def main(argv=None) -> int:
         "false_name_rate_none": rate(none, lambda r: r["effect"] is not None),
         "alarm_rate_none": rate(none, lambda r: r["decision"] != "none"),
         "accuracy_in_library": rate(inlib, lambda r: r["effect"] in r["hidden"]),
+        # every hidden effect named and nothing else (cells that hide two, e.g. plasticity and
+        # adhesion, which can only be named after plasticity)
+        "exact_set_in_library": rate(inlib, lambda r: sorted(r.get("effects") or []) == r["hidden"]),
         "cells_above_2x_mde": len(above),
         "accuracy_above_2x_mde": rate(above, lambda r: r["effect"] in r["hidden"]),
         "cells_above_2x_noise_aware_mde": len(above_na),
