@@ -152,6 +152,8 @@ class DEMModel:
 
         def shift(runs, base):  # D: the runs' mean vector minus that of the base runs of their seeds
             runs, base = pairs(runs, base)
+            if not runs:
+                raise ValueError("a probe level has no seed where both its run and its base run finished")
             return layout.mean_vector(curveset(runs, self.punch_speed)) - layout.mean_vector(
                 curveset(base, self.punch_speed))
 
