@@ -1,5 +1,5 @@
 """Adhesion after plasticity on data from the DEM engine (marker ``slow``: 40 press runs of 250
-primaries, about 25 minutes on two cores; run with ``pytest -m slow``).
+primaries, 12 min 47 s on the idle 2-core machine, 2026-12-25; run with ``pytest -m slow``).
 
 ``tests/data/discrepancy/tiny_plasticity_adhesion`` was made by ``tabletdem synthesize
 --effect plasticity=0.8 --effect adhesion=0.6 --seed 6 --noise 1 --setup
