@@ -18,11 +18,17 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
 - an effect that acts only together with another one (``conditional``: adhesion, the EEPA
   surface energy, acts only on plastic contacts) is probed with that one on at its probe step
   l_p, and its response is measured against that one's probe runs of the same seeds:
-  r_k(phi; phi_p) = (phi_p / l_p)^e r_k|l_p(phi), zero while the needed effect is off.  The
-  power is the EEPA contact law's: the adhesive well 1.5 pi dgamma a_p grows with the plastic
-  contact radius a_p = sqrt(2 R* delta_p), and delta_p = lambda_p^(1/n) delta_max, so e =
-  1 / (2 n) (1/3 at the slope exponent n = 1.5) while the well is below its cap; at the tablet
-  scale it is the model's assumption, not a measured law;
+  r_k(phi; phi_p) = (phi_p / l_p)^e r_k|l_p(phi) for phi_p <= l_p, zero while the needed effect
+  is off.  The power is the EEPA contact law's: the adhesive well 1.5 pi dgamma a_p grows with
+  the plastic contact radius a_p = sqrt(2 R* delta_p), and delta_p = lambda_p^(1/n) delta_max,
+  so e = 1 / (2 n) (1/3 at the slope exponent n = 1.5) while the well is below its cap.  Above
+  l_p the law does not hold at the tablet scale (tiny scale, 2026-12-25: from plasticity 0.5 to
+  0.85 the tablet-strength response doubled and the loading response fell to a fifth, where
+  the law says 1.19 times both), so where the needed effect has more probe levels
+  (``conditional_levels``) the effect is probed at each of them too, and its response is
+  interpolated linearly in phi_p between them, each observable on its own (held at the top
+  level above it): r_k(phi; phi_p) = r_k|l_p(phi) + phi / s_k (R(phi_p) - R(l_p)), s_k the
+  effect's step;
 - the model covariance (diagonal here; correlated in the total as the measured noise is,
   :func:`calibration.discrepancy.noise.model_part`): the surrogate's latent variance plus
   Sigma_DEM, the packing-seed variance of one run from the reference runs (the design runs share
@@ -74,12 +80,16 @@ class DEMModel:
     conditional : ``{effect: (needed effect, its level, power e)}``: effects of ``probes``
         whose runs had the needed effect on at that level (its probe step); their response is
         measured against the needed effect's probe runs and scales as (phi_needed / level)^e
-        (module docstring)
+        below it (module docstring)
+    conditional_levels : ``{effect: [(needed level, runs, base runs), ...]}``: a conditional
+        effect's probe runs (at its step) with the needed effect at its higher levels, and the
+        needed effect's runs alone at those levels, item K of each sharing a packing seed
     """
 
     def __init__(self, space, design_unit, design_runs, reference, probes, probe_steps, theta_ref,
                  punch_speed=None, seed: int = 0, unprobed: dict | None = None,
-                 levels: dict | None = None, conditional: dict | None = None):  # fmt: skip
+                 levels: dict | None = None, conditional: dict | None = None,
+                 conditional_levels: dict | None = None):  # fmt: skip
         self.space = space
         keep = [i for i, r in enumerate(design_runs) if r is not None]
         if len(keep) < space.dim + 2:
@@ -99,6 +109,15 @@ class DEMModel:
                 raise ValueError(f"conditional effect {k} needs probe runs of itself and of {n} "
                                  f"(not itself conditional) at a level > 0 and a power > 0, got "
                                  f"{lv}, {e}")  # fmt: skip
+        self.conditional_levels = {k: sorted(((float(lv), list(r), list(b)) for lv, r, b in v),
+                                             key=lambda t: t[0])
+                                   for k, v in (conditional_levels or {}).items()}  # fmt: skip
+        for k, v in self.conditional_levels.items():
+            if k not in self.conditional:
+                raise ValueError(f"conditional_levels of {k}: it is not a conditional effect")
+            lv = [self.conditional[k][1]] + [t[0] for t in v]
+            if any(b <= a for a, b in zip(lv, lv[1:], strict=False)):
+                raise ValueError(f"levels of the effect {k} needs must rise from {lv[0]}: {lv}")
         self.levels = {k: sorted(((float(lv), list(r)) for lv, r in v), key=lambda t: t[0])
                        for k, v in (levels or {}).items() if k in self.probes}  # fmt: skip
         for k, v in self.levels.items():
@@ -169,9 +188,16 @@ class DEMModel:
             for lv, more in self.levels.get(k, ()):
                 D = shift(more, base)
                 knots[k].append((lv, np.where(np.isfinite(D), D, 0.0)))
+        # a conditional effect's response at the needed effect's levels (module docstring)
+        need_knots = {}
+        for k, more in self.conditional_levels.items():
+            need_knots[k] = [(self.conditional[k][1], prints[k] * self.probe_steps[k])]
+            for lv, runs, base in more:
+                D = shift(runs, base)
+                need_knots[k].append((lv, np.where(np.isfinite(D), D, 0.0)))
         parts = {"gp_cols": gp_cols, "surrogate": sur, "ref": ref, "prints": prints, "ref_rows": ref_rows,
                  "print_noise": print_noise, "scatter": self._seed_scatter(layout, gp_cols, ref_rows),
-                 "knots": knots}
+                 "knots": knots, "need_knots": need_knots}
         self._cache[key] = parts
         return parts
 
@@ -251,10 +277,25 @@ class DEMModel:
             scale = 1.0
             if k in self.conditional:  # acts only with the needed effect (module docstring)
                 need, level, power = self.conditional[k]
-                scale = (max(float(phi.get(need, 0.0)), 0.0) / level) ** power
+                p = max(float(phi.get(need, 0.0)), 0.0)
+                if p > level and k in parts["need_knots"]:
+                    m = m + self._response(parts, k, float(v)) + float(v) / self.probe_steps[k] * (
+                        self._need_response(parts["need_knots"][k], p) - parts["need_knots"][k][0][1])
+                    continue
+                scale = (p / level) ** power
             if scale > 0:
                 m = m + scale * self._response(parts, k, float(v))
         return m
+
+    @staticmethod
+    def _need_response(knots, p: float) -> np.ndarray:
+        """R(p): a conditional effect's response at its step, interpolated linearly between the
+        needed effect's levels ``knots`` [(level, D), ...] (rising) and held above the top one."""
+        if p >= knots[-1][0]:
+            return knots[-1][1]
+        j = int(np.searchsorted([lv for lv, _ in knots], p))  # knots[j-1][0] < p <= knots[j][0]
+        (la, Da), (lb, Db) = knots[j - 1], knots[j]
+        return Da + (p - la) / (lb - la) * (Db - Da)
 
     def _response(self, parts, k: str, v: float) -> np.ndarray:
         """r_k(v) (module docstring): the effect's response at strength ``v`` from its knots."""

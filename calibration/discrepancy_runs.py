@@ -38,8 +38,8 @@ from .effects import EFFECTS, effect_values, off_values
 from .parameters import ParameterSpace
 from .run_curves import run_curves
 
-__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "needs_power", "parse_probe", "parse_probe_level",
-           "probe_effects", "probe_names", "run_point", "unprobed"]
+__all__ = ["NEEDS", "DiscrepancySetup", "load_curves", "need_level", "needs_power", "parse_probe",
+           "parse_probe_level", "probe_effects", "probe_names", "run_point", "unprobed"]
 
 _DEFAULTS = {"n_design": 8, "seed": 7, "reference_seeds": 3, "threads": 1, "design_seed": 5,
              "effects": [n for n, e in EFFECTS.items() if e.testable], "probe": {},
@@ -183,21 +183,24 @@ def needs_power(setup: DiscrepancySetup, effect: str) -> float:
 
 def probe_effects(setup: DiscrepancySetup, name: str) -> dict[str, float]:
     """``{effect: strength}`` of probe run ``name`` (:func:`probe_names`): its effect at the
-    run's level, with the effect it :data:`NEEDS` at that one's probe step."""
+    run's level, with the effect it :data:`NEEDS` at that one's level ``N<j>`` (its probe step
+    by default)."""
     effect, j, _ = parse_probe_level(name)
     if effect is None:
         return {}
     out = {effect: setup.probe_levels(effect)[j - 1]}
     if effect in NEEDS:
-        out[NEEDS[effect][0]] = setup.probe_step(NEEDS[effect][0])
+        out[NEEDS[effect][0]] = setup.probe_levels(NEEDS[effect][0])[need_level(name) - 1]
     return out
 
 
 def probe_names(setup: DiscrepancySetup) -> list[str]:
     """Names of the runs at theta0: ``ref_sK`` for every reference seed, and per effect
     ``<effect>_sK`` for the first ``probe_seeds`` seeds (mean effects) or every seed (variance
-    effects), and ``<effect>_L<j>_sK`` at its higher probe levels j = 2, 3, ...; none for the
-    effects of :func:`unprobed`."""
+    effects), and ``<effect>_L<j>_sK`` at its higher probe levels j = 2, 3, ...; an effect of
+    :data:`NEEDS` also ``<effect>_N<j>_sK`` with the needed effect at that one's higher levels
+    j = 2, 3, ... (how its response changes with the needed effect); none for the effects of
+    :func:`unprobed`."""
     seeds = range(1, setup.reference_seeds + 1)
     n_mean = setup.probe_seeds or setup.reference_seeds
     names = [f"ref_s{k}" for k in seeds]
@@ -208,19 +211,33 @@ def probe_names(setup: DiscrepancySetup) -> list[str]:
         ks = seeds if EFFECTS[e].kind == "variance" else range(1, n_mean + 1)
         for j in range(1, len(setup.probe_levels(e)) + 1):
             names += [f"{e}_s{k}" if j == 1 else f"{e}_L{j}_s{k}" for k in ks]
+        if e in NEEDS:
+            for j in range(2, len(setup.probe_levels(NEEDS[e][0])) + 1):
+                names += [f"{e}_N{j}_s{k}" for k in ks]
     return names
 
 
 def parse_probe_level(name: str) -> tuple[str | None, int, int]:
     """``"ref_s2"`` -> ``(None, 1, 2)``, ``"wall_friction_s1"`` -> ``("wall_friction", 1, 1)``,
-    ``"rolling_resistance_L2_s3"`` -> ``("rolling_resistance", 2, 3)``: (effect, level, seed)."""
+    ``"rolling_resistance_L2_s3"`` -> ``("rolling_resistance", 2, 3)``: (effect, level, seed);
+    ``"adhesion_N2_s1"`` -> ``("adhesion", 1, 1)`` (:func:`need_level` gives the 2)."""
     stem, _, k = name.rpartition("_s")
     if not k.isdigit():
         raise ValueError(f"not a probe run name: {name!r}")
+    head, _, n = stem.rpartition("_N")
+    if head and n.isdigit() and int(n) >= 2:
+        stem = head
     head, _, j = stem.rpartition("_L")
     if head and j.isdigit() and int(j) >= 2:
         return head, int(j), int(k)
     return (None if stem == "ref" else stem), 1, int(k)
+
+
+def need_level(name: str) -> int:
+    """The level index of the needed effect in probe run ``name``: ``"adhesion_N2_s1"`` -> 2;
+    1 (its probe step) for every other name."""
+    head, _, n = name.rpartition("_s")[0].rpartition("_N")
+    return int(n) if head and n.isdigit() and int(n) >= 2 else 1
 
 
 def parse_probe(name: str) -> tuple[str | None, int]:

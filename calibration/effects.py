@@ -55,6 +55,9 @@ class Effect:
     kind: str = "mean"  # "variance": acts on the replicate scatter (bond_strength_scatter)
     testable: bool = True
     extra: dict = field(default_factory=dict)
+    # {target path: SI value} set with the switch at any strength (0 included): the tooling's
+    # own value of a field the effect sets on the particles
+    pinned: dict = field(default_factory=dict)
 
 
 # Probe steps.  Rolling resistance and bond-strength scatter respond non-linearly (tiny scale,
@@ -69,6 +72,13 @@ class Effect:
 # plasticity 0.5, at 0.8 J/m2 2 of 4 probe runs at the design centre stuck (0 of 3 at a fitted
 # theta0), at 0.4 1 of 4 (the same packing stuck again at 0.37 with the final model); data
 # runs at 1.0 J/m2 stuck on their first replicate twice.
+# The tooling (punches, die wall, tester plates) keeps zero surface energy: the powder's
+# cohesion is the effect, not the punch face's (a coating property).  Tools list only some
+# fields and take the species' own for the rest, so without the pin every punch contact got
+# the particles' surface energy and a cohesive tablet rode the rising upper punch.
+TOOLING_SURFACE_ENERGY = {"press.tooling.interactions.*.surface_energy": 0.0,
+                          "press.tooling.die_interactions.*.surface_energy": 0.0}  # fmt: skip
+
 EFFECTS: dict[str, Effect] = {
     e.name: e
     for e in (
@@ -78,7 +88,7 @@ EFFECTS: dict[str, Effect] = {
                "particle-particle rolling friction (constant torque)", separating=("loading_S1",)),
         Effect("adhesion", "J/m2", 2.0, 0.4, ("species.*.interaction.surface_energy",),
                "EEPA surface energy (adhesion growing with the plastic contact area)",
-               separating=("unloading", "strength")),
+               separating=("unloading", "strength"), pinned=TOOLING_SURFACE_ENERGY),
         Effect("plasticity", "1", 0.9, 0.5, ("species.*.interaction.plasticity_ratio",),
                "EEPA plasticity ratio (off: elastic unloading)", separating=("unloading",)),
         Effect("bond_strength_scatter", "1", 0.8, 0.4, ("particles.bonds.weibull_modulus",),
@@ -114,6 +124,7 @@ def effect_values(strengths: dict[str, float]) -> dict[str, float]:
         if not (0.0 <= float(s) <= e.upper):
             raise ValueError(f"effect '{name}': strength {s} outside the allowed range "
                              f"[0, {e.upper}] {e.units}")  # fmt: skip
+        out.update(e.pinned)
         for t in e.targets:
             if name == "bond_strength_scatter":
                 if s > 0:

@@ -10,10 +10,19 @@ folder (``tier_b.py --work``; the model runs of ``probe_at: centre``):
   overall and per segment, with the predicted signal in standard errors;
 - **linearity** (``--linearity NAME=VALUE ...``): probe runs of the model at ``VALUE`` (seeds
   ``1..--linearity-seeds``, into ``WORK/linearity``; they resume), and the same regression of their
-  response on the fingerprint's extrapolation from the probe step.
+  response on the fingerprint's extrapolation from the probe step;
+- **conditional power** (``--conditional LEVEL``): an effect that acts only with another one
+  (adhesion with plasticity, ``calibration.discrepancy_runs.NEEDS``) is probed with the needed
+  effect at its probe step l and again at ``LEVEL`` (seeds ``1..--linearity-seeds``, into
+  ``WORK/conditional``), each differenced with the needed effect's run alone at the same level
+  and seed.  The model scales the response as (LEVEL / l)^e (``needs_power``); b = 1 when it
+  does, and the free fit's exponent is printed with a bootstrap interval over the seeds.
 
     PYTHONPATH=. python benchmarks/discrepancy/fingerprint_transfer.py --work /tmp/tb/work \\
         --cells wall_friction=0.4 rolling_resistance=0.5 --linearity rolling_resistance=0.5
+    PYTHONPATH=. python benchmarks/discrepancy/fingerprint_transfer.py --work /tmp/adh \\
+        --setup config/discrepancy/tiny_adhesion.yaml --layout-data tests/data/discrepancy/\\
+tiny_plasticity_adhesion/pgs --conditional 0.85 --linearity-seeds 4
 
 Prints one line per cell; SI units inside, b is dimensionless.
 """
@@ -33,7 +42,7 @@ sys.path.insert(0, str(ROOT))
 from calibration.dem_model import curveset  # noqa: E402
 from calibration.discrepancy.observations import Layout, read_curveset  # noqa: E402
 from calibration.discrepancy.workflow import resolve_config  # noqa: E402
-from calibration.discrepancy_runs import load_curves  # noqa: E402
+from calibration.discrepancy_runs import NEEDS, load_curves, needs_power  # noqa: E402
 from calibration.effects import EFFECTS  # noqa: E402
 from calibration.pipeline import discrepancy_stage as stage  # noqa: E402
 
@@ -71,6 +80,10 @@ def main(argv=None) -> int:
     ap.add_argument("--reference-seeds", type=int, default=6)
     ap.add_argument("--linearity", nargs="+", default=[], help="NAME=VALUE model probe strengths")
     ap.add_argument("--linearity-seeds", type=int, default=3)
+    ap.add_argument("--conditional", type=float, nargs="+", default=[],
+                    help="levels of the needed effect for the conditional power law")
+    ap.add_argument("--layout-data", help="data folder that sets the layout (default: the first "
+                                          "seed's no-effect cell in WORK/data)")  # fmt: skip
     args = ap.parse_args(argv)
     work = Path(args.work)
     setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
@@ -113,7 +126,67 @@ def main(argv=None) -> int:
         step = model.probe_steps[name]
         b, snr, per = regression(vh - vr, (vl - vr) * _scale(name, big, step), var, lay)
         print(_line(f"linearity {name}: {big:g} against the extrapolation from {step:g}", b, snr, per))
+    for level in args.conditional:
+        lay_data = Path(args.layout_data or work / "data" / f"none_{tag}_s{args.seeds[0]}")
+        for effect, (need, _) in NEEDS.items():
+            if effect in setup.effects:
+                conditional_power(setup, work / "conditional", effect, need, level,
+                                  range(1, args.linearity_seeds + 1), lay_data, cfg["layout"])  # fmt: skip
     return 0
+
+
+def _pair_rows(setup, folder: Path, effect: str, need: str, level: float, seeds, lay) -> np.ndarray:
+    """Per-seed layout vectors ``(n, n_obs)`` of the effect's probe run minus the needed effect's
+    run alone, both with the needed effect at ``level`` (runs into ``folder``; they resume)."""
+    at = dataclasses.replace(setup, probe={**setup.probe, need: level})
+    rows = []
+    for k in seeds:
+        pair = []
+        for name in (f"{effect}_s{k}", f"{need}_s{k}"):
+            status = stage.probe_point(at, folder, name)
+            ok = status.get("exit_code") == 0
+            pair.append(load_curves(folder / "probe" / f"{name}.nc") if ok else None)
+        if any(c is None for c in pair):
+            print(f"conditional {effect} at {need} {level:g}, seed {k}: a run stopped; left out", flush=True)
+            rows.append(np.full(lay.n_obs, np.nan))
+            continue
+        rows.append(lay.mean_vector(curveset([pair[0]])) - lay.mean_vector(curveset([pair[1]])))
+    return np.array(rows)
+
+
+def conditional_power(setup, work: Path, effect: str, need: str, level: float, seeds, lay_data: Path,
+                      layout_cfg: dict, n_boot: int = 2000) -> dict:  # fmt: skip
+    """b of the effect's response at ``level`` of the needed effect on its response at the probe
+    step scaled by (level / step)^e, and the exponent of the free fit with a bootstrap interval
+    over the seeds (module docstring)."""
+    lay = Layout.from_measured(read_curveset(lay_data), layout_cfg)
+    step, e = setup.probe_step(need), needs_power(setup, effect)
+    lo = _pair_rows(setup, work / f"{need}_{step:g}", effect, need, step, seeds, lay)
+    hi = _pair_rows(setup, work / f"{need}_{level:g}", effect, need, level, seeds, lay)
+    keep = ~np.isnan(lo).all(1) & ~np.isnan(hi).all(1)  # the seeds that finished at both levels
+    lo, hi = lo[keep], hi[keep]
+    n = len(lo)
+    if n < 2:
+        print(f"conditional {effect}: fewer than two seeds finished at both levels", flush=True)
+        return {}
+    var = np.nanvar(hi, 0, ddof=1) / n + (level / step) ** (2 * e) * np.nanvar(lo, 0, ddof=1) / n
+    scale = (level / step) ** e
+    b, snr, per = regression(np.nanmean(hi, 0), np.nanmean(lo, 0) * scale, var, lay)
+    print(_line(f"conditional {effect}: {need} {level:g} against {step:g} x ({level:g}/{step:g})^{e:.3g}",
+                b, snr, per), flush=True)  # fmt: skip
+    rng = np.random.default_rng(0)
+    free = []
+    for _ in range(n_boot):
+        idx = rng.integers(0, n, n)
+        bb, _, _ = regression(np.nanmean(hi[idx], 0), np.nanmean(lo[idx], 0), var, lay)
+        if np.isfinite(bb) and bb > 0:
+            free.append(np.log(bb) / np.log(level / step))
+    b_free, _, _ = regression(np.nanmean(hi, 0), np.nanmean(lo, 0), var, lay)
+    e_hat = np.log(b_free) / np.log(level / step) if b_free > 0 else float("nan")
+    q = np.percentile(free, [2.5, 97.5]) if free else (float("nan"),) * 2
+    print(f"conditional {effect}: free fit ratio {b_free:.3f} (the law: {scale:.3f}), exponent {e_hat:.3g} "
+          f"[{q[0]:.3g}, {q[1]:.3g}] over {n} seeds (the law: {e:.3g})", flush=True)  # fmt: skip
+    return {"b": b, "ratio": b_free, "exponent": e_hat, "interval": [float(q[0]), float(q[1])], "n": n}
 
 
 if __name__ == "__main__":

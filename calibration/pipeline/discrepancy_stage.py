@@ -102,7 +102,7 @@ def _measured(measured_dir):
 
 
 def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=None, punch_speed=None,
-                unprobed=None, levels=None, conditional=None):  # fmt: skip
+                unprobed=None, levels=None, conditional=None, conditional_levels=None):  # fmt: skip
     from calibration.dem_model import DEMModel
 
     U, runs = _design_curves(setup, design_out)
@@ -111,7 +111,8 @@ def _base_model(setup, design_out: Path, reference=None, probes=None, theta_ref=
     steps = {k: setup.probe_step(k) for k in (probes or {})}
     theta_ref = np.full(setup.space.dim, 0.5) if theta_ref is None else theta_ref
     return DEMModel(setup.space, U, runs, reference, probes or {}, steps, theta_ref, punch_speed,
-                    unprobed=unprobed, levels=levels, conditional=conditional)  # fmt: skip
+                    unprobed=unprobed, levels=levels, conditional=conditional,
+                    conditional_levels=conditional_levels)  # fmt: skip
 
 
 def baseline(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:
@@ -204,7 +205,21 @@ def _dem_model(setup, design_out: Path, out: Path, punch_speed):
             del probes[e], conditional[e]
             levels.pop(e, None)
             skip[e] = (need, f"{NEEDS[e][1]}; the probe runs of {need} stopped early")
-    return _base_model(setup, design_out, reference, probes, theta, punch_speed, skip, levels, conditional)
+    # its probe runs at the needed effect's higher levels, against that one's runs at each level
+    conditional_levels = {}
+    for e, (need, _, _) in conditional.items():
+        ks = range(1, n_mean + 1)
+        found = dict(levels.get(need, ()))
+        rows = []
+        for j, lv in enumerate(setup.probe_levels(need)[1:], start=2):
+            runs, base = [curves[f"{e}_N{j}_s{k}"] for k in ks], [curves[f"{need}_L{j}_s{k}"] for k in ks]
+            pairs = sum(r is not None and b is not None for r, b in zip(runs, base, strict=True))
+            if lv in found and pairs >= MIN_PROBE_SEEDS:
+                rows.append((lv, runs, base))
+        if rows:
+            conditional_levels[e] = rows
+    return _base_model(setup, design_out, reference, probes, theta, punch_speed, skip, levels, conditional,
+                       conditional_levels)  # fmt: skip
 
 
 def analyse(setup: DiscrepancySetup, design_out: Path, measured_dir, analysis: dict, out: Path) -> dict:

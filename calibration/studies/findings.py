@@ -346,7 +346,8 @@ def findings_table(metrics: dict, settings: dict) -> list[dict]:
                 + f"mean hardness [mN]: {means}; J = {jt['J']:g} (null mean {jt['J_mean']:g}); "
                 + "; ".join(f"{r['pair']}: p_Holm {r['p_holm']:.3g}" for r in pw)
                 + f"; reverse order: JT p {jt_rev['p']:.3g}"
-                + "".join(f"; {r['pair']}: p_Holm {r['p_holm']:.3g}" for r in reversed_pairs),
+                + "".join(f"; {r['pair']}: p_Holm {r['p_holm']:.3g}" for r in reversed_pairs)
+                + _power_note(groups),
             }
         )
     shapes = settings["clusters"]["shapes"]
@@ -379,6 +380,17 @@ def _too_few_note(names: list) -> str:
     if not names:
         return ""
     return f"too few runs (< 2) for {', '.join(names)}: their pairs untested, p undefined; "
+
+
+def _power_note(groups, n_max: int = 60) -> str:
+    """F5's planning figure: the seeds per shape that give the JT test 80 % power if the
+    observed means and pooled scatter were the truth."""
+    if min(len(g) for g in groups) < 2:
+        return ""
+    n80 = st.seeds_for_power(groups, 0.8, n_max=n_max)
+    at = f"{n80}" if n80 is not None else f"more than {n_max}"
+    now = st.jt_power(groups, max(len(g) for g in groups))
+    return f"; seeds per shape for 80 % power at these means: {at} (JT power now {now:.2f})"
 
 
 def _tost_verdict(te: dict) -> str:

@@ -11,7 +11,9 @@ constructed inputs (tests/studies/test_statistics.py).
   sag of each side and their symmetry; :func:`crack_metrics` (F4): where the first breaks are
   (distance from the centre) and how the breaks line up along the loading diameter.
 * :func:`jonckheere_terpstra` and :func:`pairwise_one_sided` (F5): ordered-alternative trend
-  test and Holm-corrected one-sided Welch tests; :func:`tost_equivalence` (F6): two one-sided
+  test and Holm-corrected one-sided Welch tests, with :func:`jt_power` and
+  :func:`seeds_for_power` (how many seeds the observed trend needs); :func:`tost_equivalence`
+  (F6): two one-sided
   tests of equivalence against a margin, all pairs (intersection-union).
 * :func:`mean_interval`: mean and Student-t interval over replicate seeds.
 """
@@ -29,8 +31,10 @@ __all__ = [
     "crack_metrics",
     "holm",
     "jonckheere_terpstra",
+    "jt_power",
     "mean_interval",
     "pairwise_one_sided",
+    "seeds_for_power",
     "stage_fractions",
     "strong_fabric_zz",
     "time_at_broken_fraction",
@@ -201,6 +205,40 @@ def jonckheere_terpstra(groups, n_permutations: int = 10000, seed: int = 0) -> d
     null = np.concatenate([stat(perms[k : k + 2000]) for k in range(0, len(perms), 2000)])
     p = float(np.mean(null >= j - 1e-9))
     return {"J": j, "J_mean": mean, "z": z, "p": p}
+
+
+def jt_power(groups, n_per_group: int, alpha: float = 0.05, n_sim: int = 2000, seed: int = 0) -> float:
+    """Power of the one-sided Jonckheere-Terpstra test (its normal approximation) at
+    ``n_per_group`` tablets per group, if the groups were normal with their sample means and
+    the pooled within-group standard deviation of ``groups`` (a planning figure for how many
+    seeds a trend of this size needs; it takes the observed means as the truth)."""
+    gs = [np.asarray(g, float)[np.isfinite(np.asarray(g, float))] for g in groups]
+    if len(gs) < 2 or min(g.size for g in gs) < 2 or n_per_group < 1:
+        return math.nan
+    means = np.array([g.mean() for g in gs])
+    sd = math.sqrt(sum(((g - g.mean()) ** 2).sum() for g in gs) / sum(g.size - 1 for g in gs))
+    k, n = len(gs), int(n_per_group)
+    x = np.random.default_rng(seed).normal(means[None, :, None], sd if sd > 0 else 1e-300, (n_sim, k, n))
+    j = sum((x[:, a, :, None] > x[:, b, None, :]).sum((1, 2)) for a in range(k) for b in range(a + 1, k))
+    big = n * k
+    mean = (big * big - k * n * n) / 4.0
+    var = (big * big * (2 * big + 3) - k * n * n * (2 * n + 3)) / 72.0
+    z = (j - mean) / math.sqrt(var)
+    return float(np.mean(stats.norm.sf(z) < alpha))
+
+
+def seeds_for_power(groups, target: float = 0.8, alpha: float = 0.05, n_max: int = 60,
+                    seed: int = 0) -> int | None:  # fmt: skip
+    """The fewest tablets per group at which :func:`jt_power` reaches ``target`` (bisection:
+    the power grows with n), or None when even ``n_max`` does not (the observed means barely
+    follow the order, or oppose it)."""
+    if not jt_power(groups, n_max, alpha, seed=seed) >= target:
+        return None
+    lo, hi = 1, n_max  # power(lo) < target <= power(hi)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if jt_power(groups, mid, alpha, seed=seed) >= target else (mid, hi)
+    return hi
 
 
 def _arrangements(sizes):

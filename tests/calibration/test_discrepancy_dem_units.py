@@ -60,6 +60,27 @@ def test_effect_switches_set_the_template_fields():
     assert cfg["particles"][0]["bonds"]["weibull_modulus"] == pytest.approx(weibull_modulus_for_cv(0.3))
 
 
+def test_adhesion_leaves_the_tooling_without_surface_energy():
+    """The adhesion switch sets the particles' surface energy; punches, die wall and tester
+    plates (which take the species' value of any field they do not list) keep zero."""
+    import copy
+
+    from dem.config import config_from_dict
+
+    base = yaml.safe_load(TEMPLATE.read_text())
+    cfg = point_config(base, {**off_values(), **effect_values({"adhesion": 0.4, "plasticity": 0.5})})
+    rc = config_from_dict(copy.deepcopy(cfg))
+    assert [m.interaction.surface_energy for m in rc.materials] == [0.4]
+    tool = rc.press.tooling
+    for inter in (tool.interactions, tool.die_interactions):
+        assert {k: v.surface_energy for k, v in inter.items()} == {"pgs": 0.0}
+        assert {k: v.plasticity_ratio for k, v in inter.items()} == {"pgs": 0.5}  # the rest: the species'
+    assert tool.interactions["pgs"].pull_off_force == pytest.approx(-2.5e-6)  # the template's f0 stays
+    # the order of the switches does not matter (die_interactions is created from interactions)
+    alone = point_config(base, effect_values({"adhesion": 0.4}))
+    assert read_value(alone, "press.tooling.die_interactions.*.surface_energy") == 0.0
+
+
 def test_effect_errors_name_the_effect_and_the_range():
     with pytest.raises(ValueError, match=r"wall_friction.*\[0, 0.8\]"):
         effect_values({"wall_friction": 1.5})
@@ -195,6 +216,14 @@ def test_an_effect_that_needs_another_is_probed_with_it_on():
                                         "effects": ["wall_friction", "adhesion"]})  # fmt: skip
     assert probe_names(alone) == ["ref_s1", "ref_s2", "wall_friction_s1", "wall_friction_s2"]
     assert list(unprobed(alone)) == ["adhesion"]
+    # with plasticity at two levels, adhesion is probed at both (the _N2 runs: plasticity 0.85)
+    two = DiscrepancySetup.from_dict({"template": str(TEMPLATE), "parameters": SPACE, "reference_seeds": 2,
+                                      "effects": ["plasticity", "adhesion"],
+                                      "probe": {"plasticity": [0.5, 0.85]}})  # fmt: skip
+    assert probe_names(two)[-2:] == ["adhesion_N2_s1", "adhesion_N2_s2"]
+    assert probe_effects(two, "adhesion_N2_s2") == {"adhesion": 0.4, "plasticity": 0.85}
+    assert probe_effects(two, "plasticity_L2_s1") == {"plasticity": 0.85}
+    assert probe_effects(two, "adhesion_s1") == {"adhesion": 0.4, "plasticity": 0.5}
 
 
 # --------------------------------------------------------------------------- DEM model algebra
@@ -478,6 +507,45 @@ def test_a_conditional_effect_acts_with_the_effect_it_needs_by_the_eepa_power_la
     plastic = model.predict(th, {"plasticity": phi_p}, layout)
     got = model.predict(th, {"plasticity": phi_p, "adhesion": 0.4}, layout) - plastic
     np.testing.assert_allclose(got, (phi_p / 0.5) ** (1 / 3) * 0.5 * D, atol=1e-12)
+
+
+@pytest.mark.parametrize("phi_p", [0.25, 0.5, 0.675, 0.85, 0.9])
+def test_a_conditional_effect_follows_its_response_measured_at_the_needed_effects_levels(phi_p):
+    """Plasticity probed at 0.5 and 0.85, adhesion at both: its response D2 at 0.85 is a fifth of
+    D1 at 0.5 (unloading gain 2 against 10: the tablet-scale response falls, as measured on the
+    DEM, where the EEPA law says it grows by 1.19).  r(0.4; phi_p) is (phi_p/0.5)^(1/3) 0.5 D1
+    below 0.5, linear from D1 to D2 between the levels, and 0.5 D2 above 0.85."""
+    model0, layout, probes = _conditional_model()
+    seeds = (-1, 0, 1)
+    plast2 = [_curves(0.5, 0.51, k) for k in seeds]
+    adh2 = [_curves(0.5, 0.51, k, gain=2.0) for k in seeds]
+    U = np.linspace(0, 1, 7)[:, None]
+    design, refs = [_curves(u, 0.0, 0) for u in U[:, 0]], [_curves(0.5, 0.0, k) for k in seeds]
+    model = DEMModel(_space(), U, design, refs, probes, {"plasticity": 0.5, "adhesion": 0.8}, np.array([0.5]),
+                     levels={"plasticity": [(0.85, plast2)]},
+                     conditional={"adhesion": ("plasticity", 0.5, 1 / 3)},
+                     conditional_levels={"adhesion": [(0.85, adh2, plast2)]})  # fmt: skip
+    v = {k: layout.mean_vector(curveset_of(r)) for k, r in probes.items()}
+    D1 = v["adhesion"] - v["plasticity"]
+    D2 = layout.mean_vector(curveset_of(adh2)) - layout.mean_vector(curveset_of(plast2))
+    unl = layout.observable == "unloading_volume_reduction"
+    np.testing.assert_allclose(D2[unl], 0.2 * D1[unl], rtol=1e-9)  # recovery gains 2 against 10
+    if phi_p <= 0.5:
+        want = (phi_p / 0.5) ** (1 / 3) * D1
+    else:
+        w = min((phi_p - 0.5) / 0.35, 1.0)
+        want = (1 - w) * D1 + w * D2
+    th = np.array([0.4])
+    got = model.predict(th, {"plasticity": phi_p, "adhesion": 0.4}, layout) - model.predict(
+        th, {"plasticity": phi_p}, layout)
+    np.testing.assert_allclose(got, 0.5 * want, atol=1e-12)
+    if phi_p <= 0.5:  # the same as without the second level
+        alone = model0.predict(th, {"plasticity": phi_p, "adhesion": 0.4}, layout)
+        np.testing.assert_allclose(got, alone - model0.predict(th, {"plasticity": phi_p}, layout), atol=1e-12)
+    with pytest.raises(ValueError, match="levels of the effect adhesion needs must rise"):
+        DEMModel(_space(), U, design, refs, probes, {"plasticity": 0.5, "adhesion": 0.8}, np.array([0.5]),
+                 conditional={"adhesion": ("plasticity", 0.5, 1 / 3)},
+                 conditional_levels={"adhesion": [(0.4, adh2, plast2)]})  # fmt: skip
 
 
 def test_a_conditional_effect_is_untestable_until_the_effect_it_needs_is_in_the_model():

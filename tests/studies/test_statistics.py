@@ -133,6 +133,29 @@ def test_trend_test_on_separated_and_identical_samples():
     assert exact["p"] == pytest.approx(1 / 6)
 
 
+def _exact_groups(means, sd, n, seed=3):
+    """Groups of ``n`` values whose sample means and SDs (ddof 1) are exactly ``means``, ``sd``."""
+    z = np.random.default_rng(seed).normal(size=(len(means), n))
+    z = (z - z.mean(1, keepdims=True)) / z.std(1, ddof=1, keepdims=True)
+    return [m + sd * row for m, row in zip(means, z, strict=True)]
+
+
+def test_trend_power_is_alpha_without_a_trend_and_matches_the_two_group_theory():
+    # no trend: the rejection rate is the test's size (binomial sd 0.0034 at 4000 draws)
+    flat = _exact_groups([1.0, 1.0, 1.0, 1.0], 0.2, 5)
+    assert st.jt_power(flat, 6, n_sim=4000) == pytest.approx(0.05, abs=0.015)
+    # two groups: JT is the Mann-Whitney test, whose power against a normal shift d (in sds)
+    # is Phi(sqrt(3/pi) d sqrt(n/2) - z_alpha) (Pitman efficiency 3/pi): 0.69 at d 1, n 10
+    two = _exact_groups([1.0, 0.8], 0.2, 5)
+    theory = float(st.stats.norm.cdf(math.sqrt(3 / math.pi) * math.sqrt(10 / 2) - st.stats.norm.isf(0.05)))
+    assert st.jt_power(two, 10, n_sim=4000) == pytest.approx(theory, abs=0.04)
+    # more seeds, more power; a trend against the order never reaches it
+    four = _exact_groups([1.0, 0.9, 0.8, 0.7], 0.2, 5)
+    n80 = st.seeds_for_power(four, 0.8)
+    assert n80 is not None and st.jt_power(four, n80) >= 0.8 > st.jt_power(four, n80 - 1)
+    assert st.seeds_for_power(four[::-1], 0.8, n_max=30) is None
+
+
 def test_pairwise_holm_on_separated_and_identical_samples():
     rows = st.pairwise_one_sided([[10, 10.5, 11], [7, 7.5, 8], [4, 4.5, 5]], ["a", "b", "c"])
     assert all(r["p_holm"] < 0.01 and r["difference"] == pytest.approx(3.0) for r in rows)
