@@ -49,6 +49,17 @@ def _span(r) -> str:
     return "-" if not r else f"{_f(r[0])}-{_f(r[1])}"
 
 
+def _eiv(st: dict) -> str:
+    """The strength corrected for its fingerprint's noise (screening.attenuation_corrected)."""
+    na = st.get("noise_aware")
+    if not na or na.get("attenuation", 1.0) == 1.0:
+        return ""
+    if na.get("value") is None:
+        return "; fingerprint not resolved from its probe scatter: strength undetermined"
+    return (f"; corrected for the fingerprint's noise {_f(na['value'])} ({_f(na['low'])} .. "
+            f"{_f(na['high'])}, attenuation {na['attenuation']:.2f})")  # fmt: skip
+
+
 def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     """A short Markdown summary: decision, effect, strength, held-out gap before and after (the
     model and the DEM confirmation) and the candidate table."""
@@ -59,10 +70,10 @@ def summary_markdown(verdict: dict, title: str = "Discrepancy verdict") -> str:
     if len(many) > 1:
         for e, st in many.items():
             lines.append(f"- added {e}: {_f(st.get('value'))} {st.get('units', '')} "
-                         f"(interval {_f(st.get('low'))} .. {_f(st.get('high'))})")  # fmt: skip
+                         f"(interval {_f(st.get('low'))} .. {_f(st.get('high'))}){_eiv(st)}")  # fmt: skip
     elif s:
         lines.append(f"- strength: {_f(s.get('value'))} {s.get('units', '')} "
-                     f"(interval {_f(s.get('low'))} .. {_f(s.get('high'))})")  # fmt: skip
+                     f"(interval {_f(s.get('low'))} .. {_f(s.get('high'))}){_eiv(s)}")  # fmt: skip
     lines.append(f"- last iteration: {verdict.get('reason')}")
     for label, key in (("model", "gap_closure"),):
         gc = ((verdict.get(key) or {}).get("all") or {}).get("overall")

@@ -11,10 +11,11 @@ effect                     units     what the strength sets
                                      the punches keep theirs
 ``rolling_resistance``     1         rolling friction between particles
                                      (``species.*.interaction.rolling_friction``)
-``adhesion``               J/m2      EEPA surface energy (``species.*.interaction
-                                     .surface_energy``): the part of the adhesion that grows
-                                     with the plastic contact area (f_min = f0 - 1.5 pi
-                                     dgamma a_p); it acts only where ``plasticity`` is on
+``adhesion``               J/m2      EEPA surface energy between particles (``species.*
+                                     .interaction.surface_energy``): the part of the adhesion
+                                     that grows with the plastic contact area (f_min = f0 -
+                                     1.5 pi dgamma a_p); it acts only where ``plasticity`` is
+                                     on; the tooling keeps zero (``pinned``)
 ``plasticity``             1         EEPA plasticity ratio lambda_p (off: elastic unloading
                                      along the loading curve)
 ``bond_strength_scatter``  1         coefficient of variation of the critical bond
@@ -67,11 +68,11 @@ class Effect:
 # scale with 3 seeds it named rolling resistance on 2 of 4 no-effect data sets (0 of 4 with
 # 0.2), so the defaults stay; a setup's ``probe:`` can set them (README.md, Tier-B).
 # Adhesion is probed with plasticity on at plasticity's step (calibration.discrepancy_runs.NEEDS)
-# and at 0.4 J/m2: in the base model's frictionless die a cohesive tablet can stay on the
-# rising upper punch (its pull-off force), and the run stops.  Tiny scale, 2026-12-25: with
-# plasticity 0.5, at 0.8 J/m2 2 of 4 probe runs at the design centre stuck (0 of 3 at a fitted
-# theta0), at 0.4 1 of 4 (the same packing stuck again at 0.37 with the final model); data
-# runs at 1.0 J/m2 stuck on their first replicate twice.
+# and at 0.4 J/m2.  Until the tooling pin below (2026-12-25, session 15) the punches took the
+# particles' surface energy, and in the base model's frictionless die a cohesive tablet could
+# stay on the rising upper punch, which stopped the run (tiny scale: with plasticity 0.5, 2 of
+# 4 probe runs at 0.8 J/m2, 1 of 4 at 0.4; data runs at 1.0 J/m2).  With the pin, 8 of 8 probe
+# runs at 0.4 (plasticity 0.5 and 0.85) and 6 of 6 data runs at 0.6 and 1.2 finished.
 # The tooling (punches, die wall, tester plates) keeps zero surface energy: the powder's
 # cohesion is the effect, not the punch face's (a coating property).  Tools list only some
 # fields and take the species' own for the rest, so without the pin every punch contact got

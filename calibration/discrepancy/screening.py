@@ -60,6 +60,7 @@ class Fingerprint:
     mde_noise_aware: float | None = None
     mde_bootstrap: float | None = None
     noise: float = 0.0  # nu_k: expected |F_k|^2 from the fingerprint's own noise (0: none given)
+    noise_along: float = 0.0  # F^T Cov(F) F (whitened, projected): the noise along F itself
     curve: tuple | None = None  # (phi (m,), g (m,)): response_curve; None: the kind's law
     targets: dict = field(default_factory=dict)  # {mde kind: the g each MDE needs (probe units)}
 
@@ -94,10 +95,10 @@ def fingerprints(
         F = perp(Q, G)
         ng, nf = float(np.linalg.norm(G)), float(np.linalg.norm(F))
         iota = nf / ng if ng > 0 else 0.0
-        nu = 0.0
+        nu = nu_f = 0.0
         if noise.get(c.name) is not None:
-            A = np.asarray(noise[c.name], float)
-            nu = float(np.sum(perp(Q, problem.white(A.T)) ** 2))
+            B = perp(Q, problem.white(np.asarray(noise[c.name], float).T))  # (n_train, r)
+            nu, nu_f = float(np.sum(B**2)), float(np.sum((B.T @ F) ** 2))
         snr = nf * nf / nu if nu > 0 else math.inf
         missing = [r for r in c.requires if r not in lay.features]
         absent = [e for e in c.needs if e not in pk.free and e not in pk.fixed]
@@ -133,8 +134,36 @@ def fingerprints(
         else:
             testable, reason = True, ""
         curve = response_curve(problem, theta, phi, m0, Q, c, F) if testable else None
-        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason, noise=nu, curve=curve))
+        out.append(Fingerprint(c.name, raw, G, F, iota, testable, reason, noise=nu, curve=curve,
+                               noise_along=nu_f))  # fmt: skip
     return out
+
+
+def attenuation_corrected(f: Fingerprint, phi: float, low: float, high: float, upper: float) -> dict:
+    """The fitted strength corrected for the noise of the fingerprint it was fitted with, and an
+    interval that counts that noise (errors in variables).
+
+    The fit regresses the data on the estimated fingerprint F = F_true + eps (whitened,
+    projected), so phi comes out attenuated by E|F_true|^2 / E|F|^2 = 1 - nu / |F|^2 = 1 - 1/snr
+    (nu = E|eps|^2).  The corrected value is phi / (1 - 1/snr); its relative variance from the
+    fingerprint, to first order, is F^T Cov(eps) F / |F_true|^4 with |F_true|^2 = |F|^2 - nu, and
+    it adds to the data's part, taken from the profile interval [low, high] (half-width / 1.96,
+    scaled by the same factor).  Exact for a linear response whose fingerprint noise is known;
+    beyond the first probe level the knots' own noise is not counted.  None (interval [0,
+    upper]) when snr <= 1: the fingerprint is not resolved from its noise and the strength is
+    undetermined.  Without fingerprint noise (nu = 0) the value and interval are the fit's."""
+    nf2 = float(f.F @ f.F)
+    if f.noise <= 0 or nf2 <= 0:
+        return {"value": phi, "low": low, "high": high, "attenuation": 1.0}
+    a = 1.0 - f.noise / nf2
+    if a <= 0:
+        return {"value": None, "low": 0.0, "high": upper, "attenuation": a}
+    v = phi / a
+    se_data = 0.5 * (high - low) / 1.959963984540054 / a
+    rel = f.noise_along / (nf2 - f.noise) ** 2
+    se = math.sqrt(se_data**2 + v * v * rel)
+    return {"value": min(v, upper), "low": max(v - 1.959963984540054 * se, 0.0),
+            "high": min(v + 1.959963984540054 * se, upper), "attenuation": a}  # fmt: skip
 
 
 def response_curve(problem: Problem, theta, phi: dict, m0: np.ndarray, Q: np.ndarray, c, F: np.ndarray,

@@ -40,6 +40,7 @@ from calibration.discrepancy.noise import (
 )
 from calibration.discrepancy.observations import LAYOUT_DEFAULTS, CurveSet, Layout, check_layout_config
 from calibration.discrepancy.screening import (
+    attenuation_corrected,
     bootstrap_detectable,
     confusability,
     detectable_range,
@@ -354,6 +355,9 @@ def _iteration(model, layout, y, sigma_meas, sigma_model, n_rep, added, warm, cf
         pr, ext = exts[k]
         lo, hi = _profile_interval(pr, ext, by[k])
         table[k]["strength"].update(low=lo, high=hi, interval="profile")
+        f = next(f for f in fps if f.name == k)
+        eiv = attenuation_corrected(f, table[k]["strength"]["value"], lo, hi, by[k].upper)
+        table[k]["strength"]["noise_aware"] = eiv
         out["ext"] = ext
     out["decision"] = verdict
     return out
@@ -424,7 +428,8 @@ def _run(model, measured: CurveSet, config: dict | None, seed: int) -> dict:
     strengths = {}
     for it, e in zip(iters, added, strict=False):
         s = dict(it["candidates"][e]["strength"])
-        strengths[e] = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"]}
+        strengths[e] = {"value": s["value"], "low": s["low"], "high": s["high"], "units": s["units"],
+                        "noise_aware": s.get("noise_aware")}  # fmt: skip
     if added:
         strength = strengths[added[0]]
     if added and remainder not in ("none", "named"):
