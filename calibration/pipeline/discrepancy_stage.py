@@ -389,6 +389,12 @@ def verdict_dataset(verdicts: dict):
         ds[name] = ("dcase", [_num((v.get("strength") or {}).get(key)) for v in one],
                     {"units": "1", "long_name": f"named effect's strength ({key}; in the effect's units, "
                                                 "calibration/effects.py)"})  # fmt: skip
+    for key in ("value", "low", "high"):  # screening.attenuation_corrected
+        ds[f"disc_strength_noise_aware{'' if key == 'value' else f'_{key}'}"] = (
+            "dcase", [_num(((v.get("strength") or {}).get("noise_aware") or {}).get(key)) for v in one],
+            {"units": "1", "long_name": f"named effect's strength corrected for its fingerprint's noise "
+                                        f"({key}; NaN: undetermined, or nothing named; in the effect's "
+                                        "units)"})  # fmt: skip
     for dem, label in ((False, "linearised DEM model"), (True, "DEM runs")):
         for when in ("before", "after"):
             ds[f"disc_{'dem_' if dem else ''}gap_{when}"] = (

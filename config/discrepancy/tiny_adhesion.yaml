@@ -3,7 +3,8 @@
 #
 # config/discrepancy/tiny.yaml with the library {wall_friction, plasticity, adhesion}, 4
 # reference seeds and probes at the design centre; plasticity is probed at 0.5 and 0.85 (its
-# response is not linear above 0.5), adhesion at 0.4 J/m2 with plasticity on at 0.5.
+# response is not linear above 0.5), adhesion at 0.4 J/m2 with plasticity on at 0.5 and again
+# at 0.85 (runs adhesion_N2_sK: its response is interpolated between the two).
 model:
   template: data/reference/templates/pgs.yaml
   overrides:

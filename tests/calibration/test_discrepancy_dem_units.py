@@ -309,13 +309,17 @@ def test_summary_section_shows_each_case_from_the_dataset():
              "rate": {"testable": False}}  # fmt: skip
     seg = {"S1": {"chi2_per_n": 1.2, "p": 0.3}}
     named = {"decision": "named", "effect": "wall_friction", "strength": {"value": 0.355, "low": 0.285,
-             "high": 0.424}, "gap_before": _gap(1.33), "gap_after": _gap(0.5), "candidates": cands,
+             "high": 0.424, "noise_aware": {"value": 0.4, "low": 0.3, "high": 0.5, "attenuation": 0.89}},
+             "gap_before": _gap(1.33), "gap_after": _gap(0.5), "candidates": cands,
              "discrepancy_map": seg, "confirmation": {"confirmed": True, "gap_before": _gap(3.09),
                                                       "gap_after": _gap(2.52)}}  # fmt: skip
     none = {"decision": "none", "effect": None, "strength": None, "gap_before": _gap(0.9),
             "gap_after": _gap(0.9), "candidates": cands, "discrepancy_map": seg,
             "confirmation": {"confirmed": None}}  # fmt: skip
-    text = dataset_markdown(verdict_dataset({"hidden": named, "clean": none}))
+    ds = verdict_dataset({"hidden": named, "clean": none})
+    assert ds["disc_strength_noise_aware_high"].sel(dcase="hidden").item() == 0.5
+    assert np.isnan(ds["disc_strength_noise_aware"].sel(dcase="clean").item())
+    text = dataset_markdown(ds)
     rows = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if "->" in line}
     expect = "| named | wall_friction | 0.355 [0.285, 0.424] | 1.33 -> 0.5 | 3.09 -> 2.52 | yes |"
     assert expect in rows["hidden"]

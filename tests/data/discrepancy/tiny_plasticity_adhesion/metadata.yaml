@@ -2,7 +2,7 @@
 material: 'pgs: SYNTHETIC (tabletdem synthesize)'
 synthetic: true
 source: 'SYNTHETIC, NOT MEASURED: TabletDEM press runs of /work/main/data/reference/templates/pgs.yaml
-  with hidden effects: plasticity=0.8, adhesion=0.6'
+  with hidden effects: plasticity=0.8, adhesion=1.6'
 die_diameter: 6e-4 m
 punch:
   shape: flat
@@ -14,11 +14,13 @@ provenance:
   generator: tabletdem synthesize (calibration/synthesize.py)
   effects:
     plasticity: 0.8
-    adhesion: 0.6
+    adhesion: 1.6
   effect_fields:
     press.tooling.die_interactions.*.static_friction: 0.0
     species.*.interaction.rolling_friction: 0.0
-    species.*.interaction.surface_energy: 0.6
+    press.tooling.interactions.*.surface_energy: 0.0
+    press.tooling.die_interactions.*.surface_energy: 0.0
+    species.*.interaction.surface_energy: 1.6
     species.*.interaction.plasticity_ratio: 0.8
   seed: 6
   packing_seeds:
@@ -49,4 +51,4 @@ provenance:
     press.hardness.plate_speed: 0.05
     press.record_interval: 1.0e-05
     press.force_chain_interval: 0
-  git_revision: c41b31f78576816129b72d362d578a803e596804
+  git_revision: 1b60057fb8d49a3d1ad12bb045369a8bad877819
