@@ -21,8 +21,10 @@ folder (``tier_b.py --work``; the model runs of ``probe_at: centre``):
     PYTHONPATH=. python benchmarks/discrepancy/fingerprint_transfer.py --work /tmp/tb/work \\
         --cells wall_friction=0.4 rolling_resistance=0.5 --linearity rolling_resistance=0.5
     PYTHONPATH=. python benchmarks/discrepancy/fingerprint_transfer.py --work /tmp/adh \\
-        --setup config/discrepancy/tiny_adhesion.yaml --layout-data tests/data/discrepancy/\\
-tiny_plasticity_adhesion/pgs --conditional 0.85 --linearity-seeds 4
+        --setup config/discrepancy/tiny_adhesion.yaml --reference-seeds 4 --linearity-seeds 4 \\
+        --layout-data tests/data/discrepancy/tiny_plasticity_adhesion --conditional 0.85
+
+(``--conditional`` alone needs no ``WORK/model``; its runs go to ``WORK/conditional``.)
 
 Prints one line per cell; SI units inside, b is dimensionless.
 """
@@ -32,6 +34,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +92,7 @@ def main(argv=None) -> int:
     setup, analysis = stage.load_setup(ROOT / args.setup, ROOT)
     setup = dataclasses.replace(setup, probe_at="centre", reference_seeds=args.reference_seeds)
     cfg = resolve_config(analysis["config"])
-    model = stage._dem_model(setup, work / "model", work, None)
+    model = stage._dem_model(setup, work / "model", work, None) if args.cells or args.linearity else None
     tag = f"n{args.noise:g}"
     layouts = {}
     for cell in args.cells:
@@ -166,6 +169,7 @@ def conditional_power(setup, work: Path, effect: str, need: str, level: float, s
     keep = ~np.isnan(lo).all(1) & ~np.isnan(hi).all(1)  # the seeds that finished at both levels
     lo, hi = lo[keep], hi[keep]
     n = len(lo)
+    warnings.simplefilter("ignore", RuntimeWarning)  # nan statistics of entries no run gives
     if n < 2:
         print(f"conditional {effect}: fewer than two seeds finished at both levels", flush=True)
         return {}

@@ -1,5 +1,6 @@
 """Adhesion after plasticity on data from the DEM engine (marker ``slow``: 44 press runs of 250
-primaries, about 15 min on the idle 2-core machine; run with ``pytest -m slow``).
+primaries, 13 min 5 s on the 2-core machine beside a niced benchmark, 2026-12-25; run with
+``pytest -m slow``).
 
 ``tests/data/discrepancy/tiny_plasticity_adhesion`` was made by ``tabletdem synthesize
 --effect plasticity=0.8 --effect adhesion=1.6 --seed 6 --noise 1 --setup
