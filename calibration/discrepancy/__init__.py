@@ -45,7 +45,9 @@ Verdict keys
 ``decision`` (none | named | ambiguous | unexplained | untestable), ``effect`` (first name or
 None), ``effects`` (greedy path, <= 2), ``alternatives``, ``reason``, ``remainder`` (outcome
 after the additions), ``partial`` (effects added before an unexplained remainder, rule (e)),
-``strength`` {value, low, high, units} (95 % profile interval) of the first,
+``strength`` {value, low, high, units, noise_aware} (95 % profile interval; ``noise_aware``
+{value, low, high, attenuation}: corrected for the fingerprint's own noise,
+:func:`~calibration.discrepancy.screening.attenuation_corrected`) of the first,
 ``strengths`` {effect: the same} of every added effect (from the iteration that named it; an
 effect that ``needs`` another, adhesion after plasticity, can only be named second),
 ``gap_before`` / ``gap_after`` / ``gap_closure`` (held-out ``block``, ``condition``, ``all``;
