@@ -361,10 +361,17 @@ def _strength_log_sd(layout: Layout, cs: CurveSet) -> tuple[np.ndarray, np.ndarr
 
 
 # How far [fraction of the curve's largest pressure] the layout grid may reach past the ends of a
-# run's samples, the end value held. The grid is set by the measured curves; a force-controlled
-# model run overshoots its target pressure by a slightly different amount (seen: samples to
-# 0.1276 MPa, grid to 0.1277 MPa), which must not stop the analysis.
+# run's samples, the end value held: below the lowest sample END_TOLERANCE, above the highest
+# TOP_TOLERANCE.  The grid is set by the measured curves; a force-controlled run overshoots its
+# target pressure by a run-dependent amount, which must not stop the analysis.  Seen: a model
+# run's samples to 0.1276 MPa with the grid to 0.1277 MPa; and data with finer primaries
+# overshooting the 0.125 MPa target by 1-5 % (peaks 0.126-0.131 MPa), so the transmission-ratio
+# grid (to 0.97 of the smallest measured peak) reached 0.1257 MPa where a model run stopped at
+# 0.1250 (2026-12-25: the top limit was 0.5 % then, and that Tier-B cell crashed).  The grid's
+# top entries sit where the curves are flat (the ratio, the volume reduction near the peak), so
+# the held end value biases them little.
 END_TOLERANCE = 5e-3
+TOP_TOLERANCE = 0.05
 # The same below the lowest sample of an unloading curve: a run's last record before the punch
 # leaves the tablet is up to one record interval before the release (seen: a run with plasticity
 # ratio 0.85 released between 13.6 kPa and 0 of a 127 kPa peak, the grid from 9.7 kPa); the
@@ -373,13 +380,13 @@ RELEASE_TOLERANCE = 0.05
 
 
 def _interp(x, y, grid, what: str, low_tol: float | None = None) -> np.ndarray:
-    """``y(x)`` on ``grid`` (linear); the grid may pass the samples' ends by ``END_TOLERANCE`` x
-    max(x) (below the lowest sample by ``low_tol`` x max(x) where given), the end value held;
-    beyond that it is an error that names both ranges [MPa]."""
+    """``y(x)`` on ``grid`` (linear); the grid may pass the samples' top by ``TOP_TOLERANCE`` x
+    max(x) and their bottom by ``END_TOLERANCE`` x max(x) (``low_tol`` x max(x) where given), the
+    end value held; beyond that it is an error that names both ranges [MPa]."""
     x, y = np.asarray(x, float), np.asarray(y, float)
-    tol = END_TOLERANCE * abs(x.max()) if len(x) else 0.0
-    tol_low = tol if low_tol is None else max(tol, low_tol * abs(x.max()) if len(x) else 0.0)
-    if len(x) < 2 or grid.min() < x.min() - tol_low or grid.max() > x.max() + tol:
+    xm = abs(x.max()) if len(x) else 0.0
+    tol_low = END_TOLERANCE * xm if low_tol is None else max(END_TOLERANCE, low_tol) * xm
+    if len(x) < 2 or grid.min() < x.min() - tol_low or grid.max() > x.max() + TOP_TOLERANCE * xm:
         raise ValueError(
             f"{what}: samples span [{x.min() / 1e6:.4g}, {x.max() / 1e6:.4g}] MPa, the layout grid "
             f"needs [{grid.min() / 1e6:.4g}, {grid.max() / 1e6:.4g}] MPa"

@@ -132,18 +132,20 @@ def test_bad_layout_config_names_key(cs, cfg, match):
 
 
 def test_interpolation_tolerates_a_slightly_shorter_run_and_no_more():
-    """A model run whose loading stops 0.08 % below the grid's top (force-control overshoot of
-    the measured curves) is read with its end value held; a run 5 % short is an error naming
-    both ranges."""
-    from calibration.discrepancy.observations import END_TOLERANCE, _interp
+    """A model run whose loading stops 0.08 % or 0.6 % below the grid's top (force-control
+    overshoot of the measured curves: seen both) is read with its end value held; a run 10 %
+    short is an error naming both ranges."""
+    from calibration.discrepancy.observations import TOP_TOLERANCE, _interp
 
     x = np.linspace(0.0, 0.1276e6, 50)
     y = 2.0 * x
     grid = np.array([0.05e6, 0.1277e6])
-    assert 0.1277 / 0.1276 - 1 < END_TOLERANCE
+    assert 0.1277 / 0.1276 - 1 < TOP_TOLERANCE
     assert _interp(x, y, grid, "r").tolist() == pytest.approx([0.1e6, 2.0 * 0.1276e6])
-    with pytest.raises(ValueError, match=r"samples span \[0, 0.1276\] MPa, the layout grid needs"):
-        _interp(x, y, np.array([0.05e6, 0.134e6]), "r")
+    x = np.linspace(0.0, 0.125e6, 50)
+    assert _interp(x, 2.0 * x, np.array([0.1257e6]), "r").tolist() == pytest.approx([2.0 * 0.125e6])
+    with pytest.raises(ValueError, match=r"samples span \[0, 0.125\] MPa, the layout grid needs"):
+        _interp(x, 2.0 * x, np.array([0.05e6, 0.1375e6]), "r")
 
 
 @pytest.mark.parametrize("dof", [2, 5, 20])
