@@ -23,8 +23,8 @@ Built from finished runs (:mod:`calibration.discrepancy_runs`):
   the plastic contact radius a_p = sqrt(2 R* delta_p), and delta_p = lambda_p^(1/n) delta_max,
   so e = 1 / (2 n) (1/3 at the slope exponent n = 1.5) while the well is below its cap.  Above
   l_p the law does not hold at the tablet scale (tiny scale, 2026-12-25: from plasticity 0.5 to
-  0.85 the tablet-strength response doubled and the loading response fell to a fifth, where
-  the law says 1.19 times both), so where the needed effect has more probe levels
+  0.85 the tablet-strength response doubled and the loading response shrank to 0.24-0.36 of
+  itself in S2-S3, where the law says 1.19 times both), so where the needed effect has more probe levels
   (``conditional_levels``) the effect is probed at each of them too, and its response is
   interpolated linearly in phi_p between them, each observable on its own (held at the top
   level above it): r_k(phi; phi_p) = r_k|l_p(phi) + phi / s_k (R(phi_p) - R(l_p)), s_k the
