@@ -132,7 +132,10 @@ def main(argv=None) -> int:
     for level in args.conditional:
         lay_data = Path(args.layout_data or work / "data" / f"none_{tag}_s{args.seeds[0]}")
         for effect, (need, _) in NEEDS.items():
-            if effect in setup.effects:
+            if effect not in setup.effects:
+                continue
+            with warnings.catch_warnings():  # nan statistics of entries no run gives
+                warnings.simplefilter("ignore", RuntimeWarning)
                 conditional_power(setup, work / "conditional", effect, need, level,
                                   range(1, args.linearity_seeds + 1), lay_data, cfg["layout"])  # fmt: skip
     return 0
@@ -169,7 +172,6 @@ def conditional_power(setup, work: Path, effect: str, need: str, level: float, s
     keep = ~np.isnan(lo).all(1) & ~np.isnan(hi).all(1)  # the seeds that finished at both levels
     lo, hi = lo[keep], hi[keep]
     n = len(lo)
-    warnings.simplefilter("ignore", RuntimeWarning)  # nan statistics of entries no run gives
     if n < 2:
         print(f"conditional {effect}: fewer than two seeds finished at both levels", flush=True)
         return {}
